@@ -1,0 +1,19 @@
+# The README's two commands: `make run` (the main job) and `make test` (the test suite).
+PY := .venv/bin/python
+
+.PHONY: run test test-slow lint bench setup
+setup:
+	bash scripts/bootstrap.sh
+
+run: setup
+	$(PY) -m torchmanifold $(ARGS)
+
+test: setup
+	$(PY) -m ruff check .
+	$(PY) -m pytest -q
+
+test-slow: setup
+	$(PY) -m pytest -q -m slow
+
+bench: setup
+	for b in benchmarks/bench_*.py; do $(PY) $$b || exit 1; done

@@ -1,0 +1,3 @@
+"""planners package (work in progress)."""
+
+__all__: list[str] = []

@@ -1,0 +1,3 @@
+"""robots package (work in progress)."""
+
+__all__: list[str] = []

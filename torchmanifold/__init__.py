@@ -1,0 +1,49 @@
+"""torchmanifold: Locally Smooth Manifold Learning, projection and geodesic snakes in PyTorch."""
+
+from . import datasets, testing
+from .config import LSMLConfig, ProjectionConfig, SnakeConfig
+from .exceptions import (
+    CheckpointError,
+    DimensionError,
+    InsufficientDataError,
+    InvalidArgumentError,
+    TorchManifoldError,
+)
+from .fit import TrainingReport, fit_lsml
+from .io import load, read_metadata, save
+from .linalg import orthonormalize, principal_angle_sin2, singular_value_ratio
+from .lsml import LSML
+from .projection import Projection, ProjectionResult
+from .sampling import anchor_bounds, sample_projected, tangent_walk
+from .snake import NearestResult, Snake, SnakeResult, StepResult
+
+__all__ = [
+    "LSML",
+    "LSMLConfig",
+    "ProjectionConfig",
+    "SnakeConfig",
+    "TrainingReport",
+    "fit_lsml",
+    "Projection",
+    "ProjectionResult",
+    "Snake",
+    "SnakeResult",
+    "StepResult",
+    "NearestResult",
+    "save",
+    "load",
+    "read_metadata",
+    "sample_projected",
+    "tangent_walk",
+    "anchor_bounds",
+    "orthonormalize",
+    "principal_angle_sin2",
+    "singular_value_ratio",
+    "TorchManifoldError",
+    "InvalidArgumentError",
+    "DimensionError",
+    "InsufficientDataError",
+    "CheckpointError",
+    "datasets",
+    "testing",
+]

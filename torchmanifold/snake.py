@@ -1,0 +1,223 @@
+"""Geodesics on a learned manifold by active-contour snakes: lengths, steps and nearest nodes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+from ._validation import positive
+from .config import ProjectionConfig, SnakeConfig
+from .exceptions import DimensionError
+from .lsml import LSML
+from .projection import Projection, _capped
+
+
+@dataclass
+class SnakeResult:
+    """Relaxed snakes.
+
+    Attributes:
+        paths: (B, T, D) points from a (index 0) to b (index T-1).
+        lengths: (B,) polyline lengths [original units], the geodesic estimates.
+        iterations: (B,) long, relaxation iterations each snake used; each stops on its own
+            test, so a snake's result does not depend on the rest of its batch.
+    """
+
+    paths: torch.Tensor
+    lengths: torch.Tensor
+    iterations: torch.Tensor
+
+
+@dataclass
+class StepResult:
+    """A step of geodesic length dx from a toward b.
+
+    Attributes:
+        points: (B, D) the reached points.
+        reached: (B,) bool, the geodesic to b was no longer than dx, so the point is b.
+        travelled: (B,) geodesic length actually travelled (min(dx, length)).
+        lengths: (B,) full geodesic length a -> b.
+        paths: (B, T, D) the snakes the steps walked along.
+    """
+
+    points: torch.Tensor
+    reached: torch.Tensor
+    travelled: torch.Tensor
+    lengths: torch.Tensor
+    paths: torch.Tensor
+
+
+@dataclass
+class NearestResult:
+    """Geodesic nearest nodes.
+
+    Attributes:
+        index: (B,) long, index of the geodesically nearest node of each query.
+        distance: (B,) its geodesic distance.
+        candidates: (B, C) node indices whose snakes were relaxed (the Euclidean pre-filter).
+    """
+
+    index: torch.Tensor
+    distance: torch.Tensor
+    candidates: torch.Tensor
+
+
+def polyline_lengths(paths: torch.Tensor) -> torch.Tensor:
+    """(B, T, D) -> (B,) sum of segment lengths."""
+    return (paths[:, 1:] - paths[:, :-1]).norm(dim=-1).sum(1)
+
+
+class Snake(nn.Module):
+    r"""Batched geodesics between pairs of points on an :class:`LSML` manifold.
+
+    A snake of T points starts on the chord from a to b, its interior points projected onto the
+    manifold; it is then relaxed by the tangent-projected gradient of
+    :math:`\tfrac12 \sum_k \|\chi_{k+1} - \chi_k\|^2` (seed section 3.2),
+    :math:`\chi_k \leftarrow \chi_k - \alpha Q Q^\top (2\chi_k - \chi_{k-1} - \chi_{k+1})`,
+    moving only along tangents so the points stay on the manifold.
+
+    Args:
+        model: the learned manifold.
+        config: snake size, step and budgets.
+        projection: settings of the projection of the initial chord.
+    """
+
+    def __init__(
+        self,
+        model: LSML,
+        config: SnakeConfig | None = None,
+        projection: ProjectionConfig | None = None,
+    ) -> None:
+        super().__init__()
+        self.model = model
+        self.config = config or SnakeConfig()
+        self.projection = Projection(model, projection)
+
+    def _pair(self, a, b) -> tuple[torch.Tensor, torch.Tensor]:
+        a, b = self.model._check(a), self.model._check(b)
+        if a.shape != b.shape:
+            raise DimensionError(
+                f"a and b must have the same shape; got {tuple(a.shape)} and {tuple(b.shape)}"
+            )
+        return a, b
+
+    @torch.no_grad()
+    def forward(self, a: torch.Tensor, b: torch.Tensor) -> SnakeResult:
+        """Relax snakes between paired end points.
+
+        Args:
+            a: (B, D) start points (on the manifold).
+            b: (B, D) end points (on the manifold).
+
+        Returns:
+            A :class:`SnakeResult`; ``lengths`` are the geodesic distances.
+        """
+        a, b = self._pair(a, b)
+        return self._relax(a, b)
+
+    def _relax(self, a: torch.Tensor, b: torch.Tensor) -> SnakeResult:
+        cfg, m = self.config, self.model
+        t = cfg.n_points
+        s = torch.linspace(0, 1, t, dtype=a.dtype)[None, :, None]
+        chord = a[:, None] + s * (b - a)[:, None]  # (B, T, D)
+        bsz, dim = a.shape
+        if t <= 2:
+            return SnakeResult(chord, polyline_lengths(chord), torch.zeros(bsz, dtype=torch.long))
+        inner = chord[:, 1:-1]  # (B, T-2, D)
+        # start each chord point's projection at the nearest of its end points and the anchors
+        ends = torch.where((s[:, 1:-1] <= 0.5), a[:, None], b[:, None])  # (B, T-2, D)
+        flat, ends = inner.reshape(-1, dim), ends.reshape(-1, dim)
+        anchor = m.anchors[m.nearest_anchor(flat)]
+        use_end = (flat - ends).norm(dim=1) <= (flat - anchor).norm(dim=1)
+        start = torch.where(use_end[:, None], ends, anchor)
+        inner = self.projection(flat, start=start).points.reshape(bsz, t - 2, dim)
+        path = torch.cat([a[:, None], inner, b[:, None]], 1)
+        cap = cfg.max_step * m.neighbour_scale
+        length = polyline_lengths(path)
+        iters = torch.zeros(bsz, dtype=torch.long)
+        active = torch.arange(bsz)
+        for _ in range(cfg.n_iter):
+            if len(active) == 0:
+                break
+            p = path[active]
+            inner = p[:, 1:-1]
+            g = 2 * inner - p[:, :-2] - p[:, 2:]  # (A, T-2, D)
+            flat = inner.reshape(-1, dim)
+            q = m._basis(flat)  # (A(T-2), D, d)
+            gt = (q @ (q.transpose(1, 2) @ g.reshape(-1, dim, 1)))[..., 0]
+            flat = flat - _capped(cfg.step_size * gt, cap)
+            path[active, 1:-1] = flat.reshape(len(active), t - 2, dim)
+            new = polyline_lengths(path[active])
+            change = (length[active] - new).abs() / new.clamp_min(torch.finfo(new.dtype).tiny)
+            length[active] = new
+            iters[active] += 1
+            active = active[change >= cfg.rtol]
+        return SnakeResult(path, length, iters)
+
+    def distance(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        """Geodesic distance of paired points: (B, D), (B, D) -> (B,)."""
+        return self.forward(a, b).lengths
+
+    @torch.no_grad()
+    def step(self, a: torch.Tensor, b: torch.Tensor, dx: float) -> StepResult:
+        """Walk from a toward b along the snake by geodesic length dx (mRRT's STEP).
+
+        Args:
+            a: (B, D) start points.
+            b: (B, D) targets.
+            dx: geodesic step length [original units], > 0.
+
+        Returns:
+            A :class:`StepResult`; where the geodesic is shorter than dx, the point is b.
+        """
+        positive("dx", dx)
+        res = self.forward(a, b)
+        seg = (res.paths[:, 1:] - res.paths[:, :-1]).norm(dim=-1)  # (B, T-1)
+        cum = torch.cat([torch.zeros_like(seg[:, :1]), seg.cumsum(1)], 1)  # (B, T)
+        travelled = torch.clamp(res.lengths, max=dx)
+        k = (torch.searchsorted(cum.contiguous(), travelled[:, None]) - 1).clamp(
+            0, seg.shape[1] - 1
+        )[:, 0]
+        rows = torch.arange(len(a))
+        lo, hi = res.paths[rows, k], res.paths[rows, k + 1]
+        frac = (
+            (travelled - cum[rows, k]) / seg[rows, k].clamp_min(torch.finfo(a.dtype).tiny)
+        ).clamp(0, 1)
+        pts = lo + frac[:, None] * (hi - lo)
+        reached = res.lengths <= dx
+        pts = torch.where(reached[:, None], res.paths[:, -1], pts)
+        return StepResult(pts, reached, travelled, res.lengths, res.paths)
+
+    @torch.no_grad()
+    def nearest(
+        self, queries: torch.Tensor, nodes: torch.Tensor, n_candidates: int | None = None
+    ) -> NearestResult:
+        """Geodesically nearest node of each query (mRRT's GEODESIC_D).
+
+        Snakes are relaxed only to the ``n_candidates`` Euclidean-nearest nodes of each query (a
+        pre-filter; 0 or >= M means exhaustive). The pre-filter misses the true geodesic nearest
+        node only when a node farther in chord distance is nearer along the manifold; its miss
+        rate is measured in the tests and benchmarks.
+
+        Args:
+            queries: (B, D) points.
+            nodes: (M, D) candidate nodes.
+            n_candidates: overrides ``config.n_candidates``.
+
+        Returns:
+            A :class:`NearestResult`.
+        """
+        m = self.model
+        queries, nodes = m._check(queries), m._check(nodes)
+        c = self.config.n_candidates if n_candidates is None else n_candidates
+        mm = len(nodes)
+        c = mm if c <= 0 or c >= mm else c
+        cand = torch.cdist(queries, nodes).topk(c, dim=1, largest=False).indices  # (B, C)
+        a = nodes[cand.reshape(-1)]
+        b = queries.repeat_interleave(c, 0)
+        lengths = self._relax(a, b).lengths.reshape(len(queries), c)
+        best = lengths.argmin(1)
+        rows = torch.arange(len(queries))
+        return NearestResult(cand[rows, best], lengths[rows, best], cand)
