@@ -9,13 +9,13 @@ from .exceptions import (
     InvalidArgumentError,
     TorchManifoldError,
 )
-from .fit import TrainingReport, fit_lsml
+from .fit import TrainingReport, fit_lsml, stack_data
 from .io import load, read_metadata, save
 from .linalg import orthonormalize, principal_angle_sin2, singular_value_ratio
 from .lsml import LSML
 from .projection import Projection, ProjectionResult
 from .sampling import anchor_bounds, sample_projected, tangent_walk
-from .snake import NearestResult, Snake, SnakeResult, StepResult
+from .snake import NearestResult, Snake, SnakeResult, StepResult, walk
 
 __all__ = [
     "LSML",
@@ -24,12 +24,14 @@ __all__ = [
     "SnakeConfig",
     "TrainingReport",
     "fit_lsml",
+    "stack_data",
     "Projection",
     "ProjectionResult",
     "Snake",
     "SnakeResult",
     "StepResult",
     "NearestResult",
+    "walk",
     "save",
     "load",
     "read_metadata",

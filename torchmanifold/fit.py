@@ -48,8 +48,17 @@ class TrainingReport:
     config: LSMLConfig = field(repr=False)
 
 
-def _stack_input(data, dtype) -> tuple[torch.Tensor, torch.Tensor, bool]:
-    """(N, D) cloud or list of (N_i, D) trajectories -> points (N, D), set ids (N,), temporal."""
+def stack_data(data, dtype=torch.float64) -> tuple[torch.Tensor, torch.Tensor, bool]:
+    """Validate training data and stack it.
+
+    Args:
+        data: (N, D) point cloud or a list of (N_i, D) trajectories.
+        dtype: dtype of the result.
+
+    Returns:
+        points (N, D), trajectory id of each point (N,) long, and whether the input was
+        trajectories (temporal neighbours apply).
+    """
     if isinstance(data, torch.Tensor) or not isinstance(data, Sequence):
         x = as_points("data", data, dtype=dtype)
         return x, torch.zeros(len(x), dtype=torch.long), False
@@ -212,7 +221,7 @@ def fit_lsml(
     """
     cfg = config or LSMLConfig()
     t0 = time.perf_counter()
-    x, set_ids, temporal = _stack_input(data, dtype)
+    x, set_ids, temporal = stack_data(data, dtype)
     n, dim = x.shape
     d = cfg.manifold_dim
     if d >= dim:

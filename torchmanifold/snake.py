@@ -56,12 +56,16 @@ class NearestResult:
     Attributes:
         index: (B,) long, index of the geodesically nearest node of each query.
         distance: (B,) its geodesic distance.
-        candidates: (B, C) node indices whose snakes were relaxed (the Euclidean pre-filter).
+        candidates: (B, C) the Euclidean-nearest node indices considered (the pre-filter).
+        paths: (B, T, D) the winning snakes, from the node to the query.
+        n_snakes: snakes actually relaxed (the chord bound prunes the rest).
     """
 
     index: torch.Tensor
     distance: torch.Tensor
     candidates: torch.Tensor
+    paths: torch.Tensor
+    n_snakes: int
 
 
 def polyline_lengths(paths: torch.Tensor) -> torch.Tensor:
@@ -173,22 +177,7 @@ class Snake(nn.Module):
             A :class:`StepResult`; where the geodesic is shorter than dx, the point is b.
         """
         positive("dx", dx)
-        res = self.forward(a, b)
-        seg = (res.paths[:, 1:] - res.paths[:, :-1]).norm(dim=-1)  # (B, T-1)
-        cum = torch.cat([torch.zeros_like(seg[:, :1]), seg.cumsum(1)], 1)  # (B, T)
-        travelled = torch.clamp(res.lengths, max=dx)
-        k = (torch.searchsorted(cum.contiguous(), travelled[:, None]) - 1).clamp(
-            0, seg.shape[1] - 1
-        )[:, 0]
-        rows = torch.arange(len(a))
-        lo, hi = res.paths[rows, k], res.paths[rows, k + 1]
-        frac = (
-            (travelled - cum[rows, k]) / seg[rows, k].clamp_min(torch.finfo(a.dtype).tiny)
-        ).clamp(0, 1)
-        pts = lo + frac[:, None] * (hi - lo)
-        reached = res.lengths <= dx
-        pts = torch.where(reached[:, None], res.paths[:, -1], pts)
-        return StepResult(pts, reached, travelled, res.lengths, res.paths)
+        return walk(self.forward(a, b).paths, dx)
 
     @torch.no_grad()
     def nearest(
@@ -196,10 +185,12 @@ class Snake(nn.Module):
     ) -> NearestResult:
         """Geodesically nearest node of each query (mRRT's GEODESIC_D).
 
-        Snakes are relaxed only to the ``n_candidates`` Euclidean-nearest nodes of each query (a
-        pre-filter; 0 or >= M means exhaustive). The pre-filter misses the true geodesic nearest
-        node only when a node farther in chord distance is nearer along the manifold; its miss
-        rate is measured in the tests and benchmarks.
+        Only the ``n_candidates`` Euclidean-nearest nodes are considered (a pre-filter; 0 or
+        >= M means all nodes). Among them the search is exact: a snake is never shorter than its
+        chord, so after relaxing the chord-nearest candidate's snake (length g), only
+        candidates with chord < g can still win, and only their snakes are relaxed. The
+        pre-filter itself can miss a node that is far in chord distance yet near along the
+        manifold; its miss rate is measured in the tests and benchmarks.
 
         Args:
             queries: (B, D) points.
@@ -207,17 +198,55 @@ class Snake(nn.Module):
             n_candidates: overrides ``config.n_candidates``.
 
         Returns:
-            A :class:`NearestResult`.
+            A :class:`NearestResult` whose ``paths`` run from the chosen node to the query.
         """
         m = self.model
         queries, nodes = m._check(queries), m._check(nodes)
         c = self.config.n_candidates if n_candidates is None else n_candidates
         mm = len(nodes)
         c = mm if c <= 0 or c >= mm else c
-        cand = torch.cdist(queries, nodes).topk(c, dim=1, largest=False).indices  # (B, C)
-        a = nodes[cand.reshape(-1)]
-        b = queries.repeat_interleave(c, 0)
-        lengths = self._relax(a, b).lengths.reshape(len(queries), c)
-        best = lengths.argmin(1)
-        rows = torch.arange(len(queries))
-        return NearestResult(cand[rows, best], lengths[rows, best], cand)
+        chord, cand = torch.cdist(queries, nodes).topk(c, dim=1, largest=False)  # (B, C) sorted
+        bsz = len(queries)
+        first = self._relax(nodes[cand[:, 0]], queries)
+        best_len, best_path = first.lengths.clone(), first.paths.clone()
+        best_idx = cand[:, 0].clone()
+        n_snakes = bsz
+        rest = chord[:, 1:] < best_len[:, None]  # (B, C-1): may still beat the first
+        qi, ci = rest.nonzero(as_tuple=True)
+        if len(qi):
+            res = self._relax(nodes[cand[qi, ci + 1]], queries[qi])
+            n_snakes += len(qi)
+            for k in torch.argsort(res.lengths).tolist():  # shortest first per query
+                q = int(qi[k])
+                if res.lengths[k] < best_len[q]:
+                    best_len[q] = res.lengths[k]
+                    best_path[q] = res.paths[k]
+                    best_idx[q] = cand[q, int(ci[k]) + 1]
+        return NearestResult(best_idx, best_len, cand, best_path, n_snakes)
+
+
+def walk(paths: torch.Tensor, dx: float) -> StepResult:
+    """Points at arc length dx along polylines (the end point where a path is shorter).
+
+    Args:
+        paths: (B, T, D) polylines, e.g. relaxed snakes.
+        dx: arc length from each path's first point, > 0.
+
+    Returns:
+        A :class:`StepResult` with ``paths`` set to the input.
+    """
+    positive("dx", dx)
+    seg = (paths[:, 1:] - paths[:, :-1]).norm(dim=-1)  # (B, T-1)
+    cum = torch.cat([torch.zeros_like(seg[:, :1]), seg.cumsum(1)], 1)  # (B, T)
+    lengths = cum[:, -1]
+    travelled = torch.clamp(lengths, max=dx)
+    k = torch.searchsorted(cum.contiguous(), travelled[:, None].contiguous())[:, 0] - 1
+    k = k.clamp(0, seg.shape[1] - 1)
+    rows = torch.arange(len(paths))
+    lo, hi = paths[rows, k], paths[rows, k + 1]
+    tiny = torch.finfo(paths.dtype).tiny
+    frac = ((travelled - cum[rows, k]) / seg[rows, k].clamp_min(tiny)).clamp(0, 1)
+    pts = lo + frac[:, None] * (hi - lo)
+    reached = lengths <= dx
+    pts = torch.where(reached[:, None], paths[:, -1], pts)
+    return StepResult(pts, reached, travelled, lengths, paths)

@@ -1,0 +1,81 @@
+"""What a planner returns: status, path, tree and the paper's metrics, never an exception."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+from enum import Enum
+
+import torch
+
+
+class PlanStatus(str, Enum):
+    """How a planning run ended."""
+
+    SUCCESS = "success"
+    ITERATION_LIMIT = "iteration_limit"
+    SAMPLE_LIMIT = "sample_limit"
+
+
+@dataclass
+class PlanMetrics:
+    """The metrics of seed Table 1 plus timing.
+
+    Attributes:
+        path_length: vertices on the path from start to the last vertex (start included).
+        n_samples: evaluated expansions (valid and invalid), the paper's "number of samples".
+        tree_size: vertices in the tree, root included.
+        n_invalid: expansions the evaluator judged invalid.
+        smoothness: mean nRMSE of cubic fits per joint (see :func:`smoothness_nrmse`).
+        iterations: loop iterations run.
+        n_projection_failures: random points whose projection did not converge (mRRT only).
+        n_degenerate: iterations whose step had zero length (sample on a tree vertex).
+        wall_time_s: total planning time [s].
+        evaluator_time_s: time spent inside the evaluator [s].
+    """
+
+    path_length: int
+    n_samples: int
+    tree_size: int
+    n_invalid: int
+    smoothness: float
+    iterations: int
+    n_projection_failures: int
+    n_degenerate: int
+    wall_time_s: float
+    evaluator_time_s: float
+
+    @property
+    def overhead_s(self) -> float:
+        """Planner time outside the evaluator [s]."""
+        return self.wall_time_s - self.evaluator_time_s
+
+
+@dataclass
+class PlanResult:
+    """A planning run.
+
+    Attributes:
+        status: how it ended; ``success`` means the last vertex is within tolerance of the goal.
+        path: (T, D) vertices from the start to the last vertex added (when unsuccessful, to
+            the vertex of least goal lower bound: the chord distance for mRRT).
+        vertices: (V, D) tree vertices in insertion order; vertices[0] is the start.
+        parents: (V,) long, parent index of each vertex (-1 for the root).
+        goal_distance: distance from the path's end to the goal in the planner's metric.
+        metrics: the paper's metrics and timing.
+        invalid_reasons: count of each reason of the invalid expansions.
+        planner: "cRRT" or "mRRT".
+    """
+
+    status: PlanStatus
+    path: torch.Tensor
+    vertices: torch.Tensor
+    parents: torch.Tensor
+    goal_distance: float
+    metrics: PlanMetrics
+    invalid_reasons: Counter = field(default_factory=Counter)
+    planner: str = ""
+
+    @property
+    def success(self) -> bool:
+        return self.status is PlanStatus.SUCCESS
