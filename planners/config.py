@@ -69,7 +69,15 @@ class ManifoldRRTConfig(RRTConfig):
     Attributes:
         projection: projection of random points (and snake chords) onto the manifold.
         snake: snakes of GEODESIC_D, STEP and the goal test.
+        manifold_tolerance: start and goal must lie within this distance of the learned
+            manifold [configuration units]; None means the problem's goal tolerance.
     """
 
     projection: ProjectionConfig = field(default_factory=lambda: ProjectionConfig(max_step=0.25))
     snake: SnakeConfig = field(default_factory=lambda: SnakeConfig(rtol=1e-4))
+    manifold_tolerance: float | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.manifold_tolerance is not None:
+            _check_positive("manifold_tolerance", self.manifold_tolerance)

@@ -31,7 +31,7 @@ class ManifoldRRT(TreePlanner):
 
     Raises:
         InvalidProblemError: the model's D differs from the problem's, or start or goal lies
-            farther than ``tolerance`` from the learned manifold.
+            farther than ``manifold_tolerance`` from the learned manifold.
     """
 
     name = "mRRT"
@@ -53,11 +53,12 @@ class ManifoldRRT(TreePlanner):
         self.snake = Snake(model, cfg.snake, cfg.projection)
         ends = torch.stack([problem.start, problem.goal]).to(model.theta.dtype)
         off = self.projection(ends).distance
+        limit = cfg.manifold_tolerance or problem.tolerance
         for name, dist in zip(("start", "goal"), off.tolist(), strict=True):
-            if dist > problem.tolerance:
+            if dist > limit:
                 raise InvalidProblemError(
-                    f"{name} is {dist:.4g} from the learned manifold, more than the tolerance "
-                    f"{problem.tolerance:.4g}; mRRT needs start and goal on the manifold"
+                    f"{name} is {dist:.4g} from the learned manifold, more than the allowed "
+                    f"{limit:.4g} (manifold_tolerance); mRRT needs start and goal on the manifold"
                 )
         super().__init__(problem, evaluator, cfg)
 

@@ -5,6 +5,11 @@ import random
 import numpy as np
 import pytest
 import torch
+from hypothesis import settings
+
+# the same examples on every run: a test either always passes or always fails
+settings.register_profile("deterministic", derandomize=True, deadline=None)
+settings.load_profile("deterministic")
 
 
 @pytest.fixture(autouse=True)

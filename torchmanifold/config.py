@@ -94,7 +94,7 @@ class ProjectionConfig:
 
     Far from a curved manifold the Gauss-Newton step overshoots (on a sphere of radius R, a
     point at distance rho needs alpha < 2 / (1 + rho / R)), so each point's alpha is halved
-    whenever its residual grows.
+    whenever its residual grows, and grows back by 1.5x (up to step_size) when it falls.
     """
 
     step_size: float = 1.0

@@ -96,7 +96,9 @@ class Projection(nn.Module):
             coef = (q.transpose(1, 2) @ (xa - ca)[..., None])[..., 0]  # (A, d)
             res = coef.norm(dim=1)
             grew = res > residual[active]
-            alpha[active[grew]] *= 0.5
+            alpha[active] = torch.where(
+                grew, 0.5 * alpha[active], (1.5 * alpha[active]).clamp(max=cfg.step_size)
+            )
             residual[active] = res
             move = res > atol + cfg.rtol * (xa - ca).norm(dim=1)
             move &= iters[active] < cfg.max_iter

@@ -1,0 +1,95 @@
+"""Planner overhead per iteration with a free evaluator, at tree sizes 100 and 1,000.
+
+Same seed, same tree: a run of n iterations is a prefix of a longer run, so the cost per
+iteration around tree size n is (time(n + 50) - time(n - 50)) / 100. The goal tolerance is set
+so small, and the goal bias 0, that no run stops early. If the robots package is importable, one 0.25 s MuJoCo
+expansion of the humanoid is timed in the same run for the comparison the issue asks for.
+
+    .venv/bin/python benchmarks/bench_planners.py
+"""
+
+from __future__ import annotations
+
+import time
+
+import torch
+
+from planners import RRT, FreeEvaluator, ManifoldRRT, ManifoldRRTConfig, PlanningProblem, RRTConfig
+from torchmanifold import fit_lsml
+from torchmanifold.datasets import Sphere
+
+
+def run_time(make, n: int) -> float:
+    planner = make(n)
+    t0 = time.perf_counter()
+    res = planner.solve()
+    dt = time.perf_counter() - t0
+    assert res.metrics.iterations == n
+    return dt
+
+
+def per_iteration(make, size: int, half: int = 50) -> float:
+    return (run_time(make, size + half) - run_time(make, size - half)) / (2 * half)
+
+
+def mujoco_expansion_time() -> float | None:
+    try:
+        from robots.khr2hv import load
+        from robots.rollout import RolloutEvaluator
+    except ImportError:
+        return None
+    robot = load()
+    ev = RolloutEvaluator(robot)
+    q0 = robot.stand[None]
+    q1 = q0 + 0.02
+    ev.evaluate(q0, q1)
+    t0 = time.perf_counter()
+    for _ in range(20):
+        ev.evaluate(q0, q1)
+    return (time.perf_counter() - t0) / 20
+
+
+def main() -> None:
+    torch.manual_seed(0)
+    ds = Sphere(10, seed=0)
+    model, _ = fit_lsml(ds.sample(800, seed=1))
+    u = torch.tensor([[1.0, 0, 0], [0, 1.0, 0]], dtype=torch.float64)
+    start, goal = ds.embed(u)
+    problem = PlanningProblem(start, goal, torch.full((10,), -1.2), torch.full((10,), 1.2), 1e-9)
+    ev = FreeEvaluator()
+
+    def crrt(n):
+        return RRT(problem, ev, RRTConfig(step_size=0.1, goal_bias=0.0, max_iterations=n, seed=0))
+
+    def mrrt(n):
+        return ManifoldRRT(
+            problem,
+            ev,
+            model,
+            ManifoldRRTConfig(
+                step_size=0.1, goal_bias=0.0, max_iterations=n, seed=0, manifold_tolerance=0.01
+            ),
+        )
+
+    print(
+        f"torch {torch.__version__}, threads {torch.get_num_threads()}; free evaluator; D=10 sphere"
+    )
+    print("| tree size | cRRT [ms/iteration] | mRRT [ms/iteration] | mRRT / cRRT |")
+    print("|---|---|---|---|")
+    figures = {}
+    for size in (100, 1000):
+        c, m = per_iteration(crrt, size), per_iteration(mrrt, size)
+        figures[size] = m
+        print(f"| {size} | {c * 1e3:.3f} | {m * 1e3:.2f} | {m / c:.0f} |")
+    t_mj = mujoco_expansion_time()
+    if t_mj is None:
+        print("robots not importable: no MuJoCo expansion timed")
+    else:
+        print(f"one 0.25 s MuJoCo expansion (RolloutEvaluator, B=1): {t_mj * 1e3:.2f} ms")
+        print(
+            f"mRRT overhead at 1,000 vertices / expansion: {figures[1000] / t_mj:.1f} (target < 1)"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,132 @@
+"""Headless rendering of the humanoid: a configuration to PNG, a path to a filmstrip and a GIF."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import imageio.v3 as iio
+import mujoco
+import numpy as np
+
+from .exceptions import RenderError
+from .khr2hv import Humanoid
+
+
+class Renderer:
+    """Offscreen renderer of the humanoid in its scene (MuJoCo's EGL backend on the CPU).
+
+    ``robots`` sets ``MUJOCO_GL=egl`` before importing mujoco unless the variable is already
+    set. Without EGL (Debian: libegl1 libgl1-mesa-dri) construction raises :class:`RenderError`.
+
+    Args:
+        robot: the humanoid.
+        width: image width [px].
+        height: image height [px].
+        distance: camera distance from the torso [m].
+        azimuth: camera azimuth [deg] (0 looks along +x, 90 along +y).
+        elevation: camera elevation [deg].
+    """
+
+    def __init__(
+        self,
+        robot: Humanoid,
+        width: int = 320,
+        height: int = 320,
+        distance: float = 0.75,
+        azimuth: float = 150.0,
+        elevation: float = -12.0,
+    ) -> None:
+        self.robot = robot
+        try:
+            self._renderer = mujoco.Renderer(robot.model, height=height, width=width)
+        except Exception as e:  # noqa: BLE001  (GL backends fail with many exception types)
+            raise RenderError(
+                f"headless rendering failed ({type(e).__name__}: {e}); install Mesa EGL "
+                "(Debian: apt-get install libegl1 libgl1-mesa-dri) and set MUJOCO_GL=egl"
+            ) from e
+        self._data = mujoco.MjData(robot.model)
+        self._cam = mujoco.MjvCamera()
+        self._cam.distance, self._cam.azimuth, self._cam.elevation = distance, azimuth, elevation
+
+    def close(self) -> None:
+        self._renderer.close()
+
+    def frame(self, qpos: np.ndarray, lookat: np.ndarray | None = None) -> np.ndarray:
+        """Render a full MuJoCo position.
+
+        Args:
+            qpos: (nq,) position (free joint included).
+            lookat: (3,) camera target; default the torso position at 0.15 m height.
+
+        Returns:
+            (H, W, 3) uint8 image.
+        """
+        m, d = self.robot.model, self._data
+        d.qpos[:] = qpos
+        mujoco.mj_forward(m, d)
+        target = np.array([qpos[0], qpos[1], 0.15]) if lookat is None else lookat
+        self._cam.lookat[:] = target
+        self._renderer.update_scene(d, self._cam)
+        return self._renderer.render().copy()
+
+    def configuration(self, q: np.ndarray, stance: str = "auto") -> np.ndarray:
+        """Render a (10,) planning configuration placed on its stance foot: (H, W, 3) uint8."""
+        return self.frame(self.robot.place_on_foot(q, stance).qpos)
+
+    def path_frames(self, path: np.ndarray, stance: str = "l") -> list[np.ndarray]:
+        """Render each configuration of a (T, 10) path, all placed on the same stance foot so
+        the camera stays put."""
+        frames = []
+        for q in np.asarray(path, dtype=float):
+            qpos = self.robot.place_on_foot(q, stance).qpos
+            frames.append(self.frame(qpos, lookat=np.array([0.0, 0.0, 0.15])))
+        return frames
+
+
+def save_png(image: np.ndarray, path: str | Path) -> Path:
+    """Write an (H, W, 3) uint8 image as PNG."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    iio.imwrite(path, image)
+    return path
+
+
+def filmstrip(frames: list[np.ndarray], n: int = 6) -> np.ndarray:
+    """n frames, evenly spaced over the sequence, side by side: (H, n W, 3) uint8."""
+    idx = np.linspace(0, len(frames) - 1, min(n, len(frames))).round().astype(int)
+    return np.concatenate([frames[i] for i in idx], axis=1)
+
+
+def save_gif(frames: list[np.ndarray], path: str | Path, fps: float = 10.0) -> Path:
+    """Write frames as an animated GIF (looping)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    iio.imwrite(path, np.stack(frames), duration=1000.0 / fps, loop=0)
+    return path
+
+
+def render_path(
+    robot: Humanoid,
+    path: np.ndarray,
+    filmstrip_png: str | Path | None = None,
+    gif: str | Path | None = None,
+    n_frames: int = 6,
+    stance: str = "l",
+    renderer: Renderer | None = None,
+) -> list[np.ndarray]:
+    """Render a (T, 10) path to a filmstrip PNG and/or a GIF, like the paper's Figure 3.
+
+    Returns:
+        The rendered frames.
+    """
+    r = renderer or Renderer(robot)
+    try:
+        frames = r.path_frames(path, stance)
+    finally:
+        if renderer is None:
+            r.close()
+    if filmstrip_png is not None:
+        save_png(filmstrip(frames, n_frames), filmstrip_png)
+    if gif is not None:
+        save_gif(frames, gif)
+    return frames
