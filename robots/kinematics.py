@@ -112,8 +112,10 @@ class Kinematics:
     ) -> tuple[torch.Tensor, list[str]]:
         """Signed distance of the CoM's ground projection to the edge of the support polygon.
 
-        The polygon is the stance sole, or the convex hull of both soles when the other sole is
-        within ``double_tol`` of the floor. Positive inside (statically stable), negative outside.
+        The polygon is the stance sole, or the convex hull of both soles when every corner of the
+        other sole is within ``double_tol`` of the floor (4 mm: recorded joints carry the servos'
+        compliance, which tilts a 10 cm sole by a degree or two). Positive inside (statically
+        stable), negative outside.
 
         Args:
             q: (B, 10) planning configurations.
@@ -128,8 +130,8 @@ class Kinematics:
         margins, supports = [], []
         for i in range(len(com)):
             pts = corners[stance][i, :, :2].numpy()
-            z_other = float(corners[other][i, :, 2].max())
-            if abs(z_other) < double_tol:
+            z_other = float(corners[other][i, :, 2].abs().max())
+            if z_other < double_tol:
                 pts = np.concatenate([pts, corners[other][i, :, :2].numpy()])
                 supports.append("double")
             else:

@@ -1,0 +1,88 @@
+"""Generate each task's demonstrations: the original and seeded, evaluator-checked perturbations."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import numpy as np
+
+from ..khr2hv import Humanoid
+from ..rollout import RolloutEvaluator
+from .data import Demonstrations
+from .record import check, perturb, play
+from .tasks import TASKS, Task
+
+SIGMA = 0.005  # [m] standard deviation of the noise on every sole keyframe offset
+N_PERTURBED = 2
+MAX_TRIES = 50
+
+
+def generate(
+    robot: Humanoid,
+    task: Task,
+    seed: int = 0,
+    sigma: float = SIGMA,
+    n_perturbed: int = N_PERTURBED,
+    evaluator: RolloutEvaluator | None = None,
+) -> Demonstrations:
+    """Record a task's original motion and ``n_perturbed`` perturbed instances.
+
+    A perturbed instance adds N(0, sigma^2) to every sole offset of every keyframe but the
+    standing one, is played through the servos, and is kept only if the evaluator passes every
+    consecutive transition and the motion ends in the task's support phase.
+
+    Raises:
+        RuntimeError: the original fails its own check, or too few perturbations pass in
+            ``MAX_TRIES`` tries.
+    """
+    ev = evaluator or RolloutEvaluator(robot)
+    original = play(robot, task)
+    verdict = check(ev, original)
+    if not (verdict.valid and verdict.end_support == task.end_support):
+        raise RuntimeError(
+            f"the original {task.name} demonstration fails its check: {verdict.end_support}"
+        )
+    rng = np.random.default_rng(seed)
+    kept, rejected, tries = [original], [], 0
+    while len(kept) < 1 + n_perturbed:
+        if tries >= MAX_TRIES:
+            raise RuntimeError(
+                f"only {len(kept) - 1} of {n_perturbed} perturbed {task.name} instances passed"
+            )
+        tries += 1
+        kf = perturb(task, rng, sigma)
+        try:
+            traj = play(robot, task, kf)
+        except Exception as e:  # noqa: BLE001  (an unreachable perturbed keyframe is a rejection)
+            rejected.append(f"try {tries}: {type(e).__name__}")
+            continue
+        v = check(ev, traj)
+        if v.valid and v.end_support == task.end_support:
+            kept.append(traj)
+        else:
+            bad = sorted({r for r in v.reasons if r != "ok"})
+            rejected.append(f"try {tries}: end support {v.end_support}, invalid: {bad}")
+    meta = {
+        "seed": seed,
+        "sigma_m": sigma,
+        "perturbation": "N(0, sigma^2) on every sole offset of every keyframe but the first",
+        "tries": tries,
+        "rejected": rejected,
+        "end_support": task.end_support,
+        "paper_length": task.paper_length,
+        "description": task.description,
+        "keyframes": [asdict(k) for k in task.keyframes],
+        "made_by": "python -m robots.demonstrations (robots/demonstrations/generate.py)",
+    }
+    return Demonstrations(
+        task.name, robot.planning_joints, float(robot.model.opt.timestep), kept, meta
+    )
+
+
+def generate_all(robot: Humanoid, seed: int = 0) -> dict[str, Demonstrations]:
+    """Demonstrations of every task, each seeded with ``seed``."""
+    ev = RolloutEvaluator(robot)
+    try:
+        return {name: generate(robot, task, seed, evaluator=ev) for name, task in TASKS.items()}
+    finally:
+        ev.close()
