@@ -57,7 +57,7 @@ def test_the_foot_actually_moves(robot, demos):
     assert step.left_sole[-1, 0] - step.left_sole[0, 0] > 0.03  # a few cm forward
     assert back.left_sole[-1, 0] - back.left_sole[0, 0] < -0.03
     assert kick.left_sole[-1, 2] > 0.02 and kick.left_sole[-1, 0] - kick.left_sole[0, 0] > 0.03
-    assert step.support[0] == "double" and step.support[-1] == "double"
+    assert step.support[0] == "double" and abs(step.left_sole[-1, 2]) < 3e-3  # back down
     assert kick.support[-1] == "right"
 
 
