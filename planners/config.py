@@ -31,7 +31,10 @@ class RRTConfig:
         max_iterations: budget of loop iterations (each draws one random point).
         max_samples: budget of evaluated expansions ("samples" in the paper); None = no cap
             beyond the iteration budget.
-        weights: per-coordinate weights w_i of the cRRT metric sum_i w_i |q_i - q'_i|; None = 1.
+        weights: per-coordinate weights w_i of the cRRT metric; None = 1.
+        norm: 1 for the paper's metric sum_i w_i |q_i - q'_i| (seed section 3.1), 2 for the
+            weighted Euclidean metric sqrt(sum_i w_i^2 (q_i - q'_i)^2), in which a step of dx
+            is as long as a geodesic step of mRRT.
         seed: seed of the planner's random stream: same seed, same tree and path.
     """
 
@@ -40,6 +43,7 @@ class RRTConfig:
     max_iterations: int = 5000
     max_samples: int | None = None
     weights: tuple[float, ...] | None = None
+    norm: int = 1
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -54,6 +58,8 @@ class RRTConfig:
             for i, w in enumerate(self.weights):
                 if not isinstance(w, (int, float)) or not math.isfinite(w) or w <= 0:
                     raise InvalidConfigError(f"weights[{i}] must be a finite number > 0; got {w!r}")
+        if self.norm not in (1, 2):
+            raise InvalidConfigError(f"norm must be 1 or 2; got {self.norm!r}")
         _check_count("seed", self.seed, minimum=0)
 
 

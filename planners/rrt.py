@@ -14,7 +14,8 @@ class RRT(TreePlanner):
     r"""Classic RRT (seed section 3.1).
 
     Samples uniformly in the joint bounds (the goal with probability ``goal_bias``); the nearest
-    vertex is the one of least :math:`d(q, q') = \sum_i w_i |q_i - q'_i|`; the tree grows from it
+    vertex is the one of least :math:`d(q, q') = \sum_i w_i |q_i - q'_i|` (or its Euclidean
+    counterpart with ``norm=2``); the tree grows from it
     toward the sample by ``step_size`` in that metric (or to the sample if closer); the run stops
     once a new vertex is within ``tolerance`` of the goal in the same metric.
 
@@ -38,8 +39,9 @@ class RRT(TreePlanner):
         )
 
     def distance(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-        """Weighted L1 metric between rows: (N, D), (N, D) or (D,) -> (N,)."""
-        return ((a - b).abs() * self._w).sum(-1)
+        """Weighted L1 (or, with ``norm=2``, Euclidean) metric: (N, D), (N, D) or (D,) -> (N,)."""
+        diff = (a - b).abs() * self._w
+        return diff.sum(-1) if self.config.norm == 1 else diff.norm(dim=-1)
 
     def _target(self, q_rand):
         return q_rand

@@ -1,6 +1,7 @@
 """torchmanifold: Locally Smooth Manifold Learning, projection and geodesic snakes in PyTorch."""
 
 from . import datasets, testing
+from .chart import Chart
 from .config import LSMLConfig, ProjectionConfig, SnakeConfig
 from .exceptions import (
     CheckpointError,
@@ -19,6 +20,7 @@ from .snake import NearestResult, Snake, SnakeResult, StepResult, walk
 
 __all__ = [
     "LSML",
+    "Chart",
     "LSMLConfig",
     "ProjectionConfig",
     "SnakeConfig",

@@ -287,13 +287,14 @@ def fit_lsml(
         else:
             # Adam on psi = theta L (G = L L^T the feature Gram): the same objective in
             # whitened coordinates, where its Hessian is far better conditioned.
-            psi = (theta @ chol).clone().requires_grad_(True)
-            opt = torch.optim.Adam([psi], lr=cfg.adam_lr)
-            for _ in range(cfg.adam_steps):
-                opt.zero_grad(set_to_none=True)
-                th = torch.linalg.solve_triangular(chol, psi, upper=False, left=False)
-                _objective(th, phi, delta, eps, cfg).sum().backward()
-                opt.step()
+            with torch.enable_grad():  # also when the caller disabled autograd globally
+                psi = (theta @ chol).clone().requires_grad_(True)
+                opt = torch.optim.Adam([psi], lr=cfg.adam_lr)
+                for _ in range(cfg.adam_steps):
+                    opt.zero_grad(set_to_none=True)
+                    th = torch.linalg.solve_triangular(chol, psi, upper=False, left=False)
+                    _objective(th, phi, delta, eps, cfg).sum().backward()
+                    opt.step()
             theta = torch.linalg.solve_triangular(chol, psi.detach(), upper=False, left=False)
         with torch.no_grad():
             theta = _balance(theta, eps, cfg)

@@ -62,6 +62,7 @@ def test_named_coordinates_in_messages():
         (dict(max_iterations=0), r"max_iterations must be an integer >= 1; got 0"),
         (dict(max_samples=0), r"max_samples must be an integer >= 1; got 0"),
         (dict(weights=(1.0, -2.0)), r"weights\[1\] must be a finite number > 0; got -2.0"),
+        (dict(norm=3), r"norm must be 1 or 2; got 3"),
     ],
 )
 def test_bad_config(kw, pattern):

@@ -91,6 +91,17 @@ def test_weighted_metric():
     p = PlanningProblem(torch.zeros(2), torch.ones(2), -torch.ones(2), 2 * torch.ones(2), 0.01)
     rrt = RRT(p, FreeEvaluator(), RRTConfig(weights=(1.0, 3.0)))
     assert float(rrt.distance(torch.tensor([1.0, 1.0]), torch.zeros(2))) == pytest.approx(4.0)
+    rrt2 = RRT(p, FreeEvaluator(), RRTConfig(weights=(1.0, 3.0), norm=2))
+    assert float(rrt2.distance(torch.tensor([1.0, 1.0]), torch.zeros(2))) == pytest.approx(10**0.5)
+
+
+def test_euclidean_steps_have_length_dx():
+    p = PlanningProblem(torch.zeros(3), torch.ones(3), -torch.ones(3), 2 * torch.ones(3), 0.01)
+    res = RRT(
+        p, FreeEvaluator(), RRTConfig(step_size=0.2, goal_bias=1.0, norm=2, max_iterations=3)
+    ).solve()
+    steps = (res.vertices[1:] - res.vertices[:-1]).norm(dim=1)
+    torch.testing.assert_close(steps, torch.full((3,), 0.2, dtype=torch.float64))
 
 
 class Raises:

@@ -93,3 +93,10 @@ def test_model_dtype_follows_request():
     assert model.theta.dtype == torch.float32
     h = model(x[:3])
     assert h.shape == (3, 5, 2) and h.dtype == torch.float32
+
+
+def test_training_works_with_autograd_disabled():
+    with torch.no_grad():
+        (m1, r1) = _small()
+    (m2, r2) = _small()
+    assert torch.equal(m1.theta, m2.theta)
