@@ -6,7 +6,7 @@ setup:
 	bash scripts/bootstrap.sh
 
 run: setup
-	$(PY) -m torchmanifold $(ARGS)
+	$(PY) -m robots.experiment $(ARGS)
 
 test: setup
 	$(PY) -m ruff check .

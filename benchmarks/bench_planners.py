@@ -32,21 +32,29 @@ def per_iteration(make, size: int, half: int = 50) -> float:
     return (run_time(make, size + half) - run_time(make, size - half)) / (2 * half)
 
 
-def mujoco_expansion_time() -> float | None:
+def mujoco_expansion_times() -> dict[str, float] | None:
+    """Seconds per expansion of the humanoid: the default evaluator (0.25 s of motion and
+    0.25 s of settling) and a bare 0.25 s rollout."""
     try:
-        from robots.khr2hv import load
-        from robots.rollout import RolloutEvaluator
+        from robots import RolloutConfig, RolloutEvaluator, load
     except ImportError:
         return None
     robot = load()
-    ev = RolloutEvaluator(robot)
     q0 = robot.stand[None]
     q1 = q0 + 0.02
-    ev.evaluate(q0, q1)
-    t0 = time.perf_counter()
-    for _ in range(20):
+    out = {}
+    for label, cfg in (
+        ("default expansion (0.25 s motion + 0.25 s settle)", RolloutConfig(nthread=1)),
+        ("bare 0.25 s expansion", RolloutConfig(nthread=1, settle_time=0.005)),
+    ):
+        ev = RolloutEvaluator(robot, cfg)
         ev.evaluate(q0, q1)
-    return (time.perf_counter() - t0) / 20
+        t0 = time.perf_counter()
+        for _ in range(50):
+            ev.evaluate(q0, q1)
+        out[label] = (time.perf_counter() - t0) / 50
+        ev.close()
+    return out
 
 
 def main() -> None:
@@ -81,13 +89,14 @@ def main() -> None:
         c, m = per_iteration(crrt, size), per_iteration(mrrt, size)
         figures[size] = m
         print(f"| {size} | {c * 1e3:.3f} | {m * 1e3:.2f} | {m / c:.0f} |")
-    t_mj = mujoco_expansion_time()
-    if t_mj is None:
+    times = mujoco_expansion_times()
+    if times is None:
         print("robots not importable: no MuJoCo expansion timed")
-    else:
-        print(f"one 0.25 s MuJoCo expansion (RolloutEvaluator, B=1): {t_mj * 1e3:.2f} ms")
+        return
+    for label, t in times.items():
         print(
-            f"mRRT overhead at 1,000 vertices / expansion: {figures[1000] / t_mj:.1f} (target < 1)"
+            f"one MuJoCo {label}, B=1: {t * 1e3:.2f} ms; mRRT overhead at 1,000 vertices / it: "
+            f"{figures[1000] / t:.1f} (target < 1)"
         )
 
 
