@@ -10,6 +10,8 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import torch
 
+from .exceptions import InvalidConfigError
+
 
 @dataclass
 class EvaluationResult:
@@ -113,8 +115,6 @@ class RegionEvaluator:
         reason: str = "obstacle",
     ):
         if n_checks < 2:
-            from .exceptions import InvalidConfigError
-
             raise InvalidConfigError(f"n_checks must be >= 2; got {n_checks}")
         self.blocked = blocked
         self.n_checks = n_checks

@@ -21,6 +21,5 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then
     echo "bootstrap: libEGL.so.1 not found; install Mesa EGL (Debian: libegl1 libgl1-mesa-dri) to render" >&2
   fi
 fi
-"$VENV/bin/python" -m ipykernel install --user --name manifold-rrt >/dev/null 2>&1 || true
 rm -f "$VENV"/.installed-*
 touch "$stamp"

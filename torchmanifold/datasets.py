@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import torch
 
 from ._validation import as_points, non_negative, positive, positive_int
-from .exceptions import DimensionError
+from .exceptions import DimensionError, InvalidArgumentError
 
 
 def _orthogonal(dim: int, m: int, gen: torch.Generator, dtype) -> torch.Tensor:
@@ -209,9 +209,6 @@ class Sphere(Embedded):
         v = torch.randn(n, 3, generator=gen, dtype=torch.float64)
         return v / v.norm(dim=1, keepdim=True)
 
-    def sample_params(self, n, seed):
-        return self._param_sample(n, torch.Generator().manual_seed(seed))
-
     def _point(self, u):
         return self.radius * u
 
@@ -254,8 +251,6 @@ class SwissRoll(Embedded):
         positive("t_min", self.t_min)
         positive("height", self.height)
         if self.t_max <= self.t_min:
-            from .exceptions import InvalidArgumentError
-
             raise InvalidArgumentError(f"t_max must exceed t_min={self.t_min}; got {self.t_max}")
         super().__post_init__()
 

@@ -11,7 +11,6 @@ import torch
 from .config import LSMLConfig
 from .datasets import Embedded, Sphere
 from .fit import fit_lsml
-from .graph import knn_indices
 from .linalg import principal_angle_sin2, singular_value_ratio
 from .projection import Projection
 from .snake import Snake
@@ -139,11 +138,4 @@ def evaluate(
     )
 
 
-__all__ = [
-    "AccuracyReport",
-    "evaluate",
-    "local_pca_basis",
-    "normal_offsets",
-    "geodesic_pairs",
-    "knn_indices",
-]
+__all__ = ["AccuracyReport", "evaluate", "local_pca_basis", "normal_offsets", "geodesic_pairs"]

@@ -63,7 +63,6 @@ def neighbour_pairs(
     if cross > 0 and n_sets > 1:
         for s in range(n_sets):
             members = (set_ids == s).nonzero()[:, 0]
-            others = (set_ids != s).nonzero()[:, 0]
             for t in range(n_sets):
                 if t == s:
                     continue
@@ -72,7 +71,6 @@ def neighbour_pairs(
                 near = torch.cdist(x[members], x[tgt]).topk(kk, dim=1, largest=False).indices
                 src.append(members.repeat_interleave(kk))
                 dst.append(tgt[near.reshape(-1)])
-            del others
     s, d = torch.cat(src), torch.cat(dst)
     lo, hi = torch.minimum(s, d), torch.maximum(s, d)
     keep = lo != hi

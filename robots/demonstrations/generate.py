@@ -6,6 +6,7 @@ from dataclasses import asdict
 
 import numpy as np
 
+from ..exceptions import RobotError
 from ..khr2hv import Humanoid
 from ..rollout import RolloutEvaluator
 from .data import Demonstrations
@@ -53,7 +54,7 @@ def generate(
         kf = perturb(task, rng, sigma)
         try:
             traj = play(robot, task, kf)
-        except Exception as e:  # noqa: BLE001  (an unreachable perturbed keyframe is a rejection)
+        except RobotError as e:  # a perturbed keyframe out of the legs' reach is a rejection
             rejected.append(f"try {tries}: {type(e).__name__}")
             continue
         v = check(ev, traj)

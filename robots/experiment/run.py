@@ -8,7 +8,7 @@ import json
 import multiprocessing as mp
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -202,7 +202,7 @@ def run(cfg: ExperimentConfig, progress: bool = True) -> dict:
         with ProcessPoolExecutor(
             cfg.workers, mp_context=ctx, initializer=_init_worker, initargs=(cfg.rollout,)
         ) as ex:
-            futures = [ex.submit(run_trial, *job, replace(cfg)) for job in jobs]
+            futures = [ex.submit(run_trial, *job, cfg) for job in jobs]
             for f in as_completed(futures):
                 records.append(f.result())
                 bar.update()

@@ -161,49 +161,34 @@ def joint(side: str, name: str, axis, rng, ind: str) -> str:
     return f'{ind}<joint name="{side}_{name}" axis="{f(axis)}" range="{lo * DEG:.6f} {hi * DEG:.6f}"/>\n'
 
 
-def leg(side: str) -> str:
+VISUAL_ONLY = {"hip": HIP_VIS, "ankle": ANKLE_VIS, "shoulder": SHOULDER_VIS}  # servo brackets
+SOLE_CENTRE = (0.0128, 0.01, -0.0164)
+
+
+def body_geoms(body: str, side: str, ind: str) -> str:
+    """Geoms (and, for a foot, sites) of one link."""
+    if body in VISUAL_ONLY:
+        return boxes(body, side, ind, [(f"{side}_{body}_v", *VISUAL_ONLY[body])], cls="visual")
+    if body != "foot":
+        return boxes(body, side, ind)
+    out = boxes(
+        "foot", side, ind, [(f"{side}_sole_g", *SOLE), (f"{side}_foot_block_g", *FOOT_BLOCK)]
+    )
+    pos = f(mirror(SOLE_CENTRE, side))
+    out += f'{ind}<site name="{side}_sole" pos="{pos}" size="0.004"/>\n'
+    out += f'{ind}<site name="{side}_touch" type="box" pos="{pos}" size="0.052 0.0325 0.006" rgba="0 1 0 0.1"/>\n'
+    return out
+
+
+def chain(side: str, joints) -> str:
+    """A serial chain of bodies (leg or arm) hanging from the torso."""
     ind, out, close = "      ", "", ""
-    for jn, body, anchor, axl, axr, rng in LEG:
+    for jn, body, anchor, axl, axr, rng in joints:
         out += f'{ind}<body name="{side}_{body}" pos="{f(mirror(anchor, side))}">\n'
         ind2 = ind + "  "
         out += joint(side, jn, axl if side == "l" else axr, rng, ind2)
         out += inertial(body, side, ind2)
-        if body == "hip":
-            out += boxes("hip", side, ind2, [(f"{side}_hip_v", *HIP_VIS)], cls="visual")
-        elif body == "ankle":
-            out += boxes("ankle", side, ind2, [(f"{side}_ankle_v", *ANKLE_VIS)], cls="visual")
-        elif body == "foot":
-            out += boxes(
-                "foot",
-                side,
-                ind2,
-                [(f"{side}_sole_g", *SOLE), (f"{side}_foot_block_g", *FOOT_BLOCK)],
-            )
-            out += f'{ind2}<site name="{side}_sole" pos="{f(mirror((0.0128, 0.01, -0.0164), side))}" size="0.004"/>\n'
-            out += (
-                f'{ind2}<site name="{side}_touch" type="box" pos="{f(mirror((0.0128, 0.01, -0.0164), side))}" '
-                f'size="0.052 0.0325 0.006" rgba="0 1 0 0.1"/>\n'
-            )
-        else:
-            out += boxes(body, side, ind2)
-        close = f"{ind}</body>\n" + close
-        ind = ind2
-    return out + close
-
-
-def arm(side: str) -> str:
-    ind, out, close = "      ", "", ""
-    for jn, body, anchor, axl, axr, rng in ARM:
-        out += f'{ind}<body name="{side}_{body}" pos="{f(mirror(anchor, side))}">\n'
-        ind2 = ind + "  "
-        out += joint(side, jn, axl if side == "l" else axr, rng, ind2)
-        out += inertial(body, side, ind2)
-        if body == "shoulder":
-            out += boxes(
-                "shoulder", side, ind2, [(f"{side}_shoulder_v", *SHOULDER_VIS)], cls="visual"
-            )
-        else:
-            out += boxes(body, side, ind2)
+        out += body_geoms(body, side, ind2)
         close = f"{ind}</body>\n" + close
         ind = ind2
     return out + close
@@ -248,7 +233,7 @@ def model_xml() -> str:
     <body name="torso" pos="0 0 0.2094">
       <freejoint name="root"/>
       <site name="imu" pos="0 0 0" size="0.005"/>
-{torso}{leg("l")}{leg("r")}{arm("l")}{arm("r")}{head}    </body>
+{torso}{chain("l", LEG)}{chain("r", LEG)}{chain("l", ARM)}{chain("r", ARM)}{head}    </body>
   </worldbody>
   <contact>
 {excl}  </contact>
