@@ -20,7 +20,9 @@ class LSML(nn.Module):
 
     The data normalisation (offset, scalar scale = median nearest-neighbour distance) lives in
     buffers, so callers work in original units. The training points are kept as ``anchors``:
-    projection starts from the nearest one. Build with :func:`torchmanifold.fit_lsml` or
+    projection starts from the nearest one. Training runs on the CPU; a trained model moves
+    with ``model.to(device)``, and projection, snakes and sampling then run where the model is
+    (a GPU is optional; CPU is what the tests cover). Build with :func:`torchmanifold.fit_lsml` or
     :func:`torchmanifold.load`; the constructor makes an untrained model of the right shapes.
 
     Args:

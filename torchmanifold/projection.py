@@ -84,10 +84,11 @@ class Projection(nn.Module):
         cfg, m = self.config, self.model
         cap, atol = cfg.max_step * m.neighbour_scale, cfg.tol * m.neighbour_scale
         b = len(x)
-        iters = torch.zeros(b, dtype=torch.long)
-        residual = torch.full((b,), float("inf"), dtype=x.dtype)
-        alpha = torch.full((b,), cfg.step_size, dtype=x.dtype)
-        active = torch.arange(b)
+        dev = x.device
+        iters = torch.zeros(b, dtype=torch.long, device=dev)
+        residual = torch.full((b,), float("inf"), dtype=x.dtype, device=dev)
+        alpha = torch.full((b,), cfg.step_size, dtype=x.dtype, device=dev)
+        active = torch.arange(b, device=dev)
         for _ in range(cfg.max_iter + 1):
             if len(active) == 0:
                 break

@@ -50,6 +50,7 @@ def sample_projected(
         low = lo if low is None else low
         high = hi if high is None else high
     u = torch.rand(n, model.ambient_dim, generator=generator, dtype=model.theta.dtype)
+    u = u.to(model.anchors.device)
     return Projection(model, config)(low + u * (high - low))
 
 
@@ -76,7 +77,7 @@ def tangent_walk(
     out = [x]
     for _ in range(n_steps):
         q = model._basis(x)
-        u = torch.randn(len(x), model.manifold_dim, generator=generator, dtype=x.dtype)
+        u = torch.randn(len(x), model.manifold_dim, generator=generator, dtype=x.dtype).to(x.device)
         u = u / u.norm(dim=1, keepdim=True).clamp_min(1e-300)
         x = x + step_length * (q @ u[..., None])[..., 0]
         out.append(x)

@@ -124,11 +124,12 @@ class Snake(nn.Module):
     def _relax(self, a: torch.Tensor, b: torch.Tensor) -> SnakeResult:
         cfg, m = self.config, self.model
         t = cfg.n_points
-        s = torch.linspace(0, 1, t, dtype=a.dtype)[None, :, None]
+        s = torch.linspace(0, 1, t, dtype=a.dtype, device=a.device)[None, :, None]
         chord = a[:, None] + s * (b - a)[:, None]  # (B, T, D)
         bsz, dim = a.shape
         if t <= 2:
-            return SnakeResult(chord, polyline_lengths(chord), torch.zeros(bsz, dtype=torch.long))
+            zero = torch.zeros(bsz, dtype=torch.long, device=a.device)
+            return SnakeResult(chord, polyline_lengths(chord), zero)
         inner = chord[:, 1:-1]  # (B, T-2, D)
         # start each chord point's projection at the nearest of its end points and the anchors
         ends = torch.where((s[:, 1:-1] <= 0.5), a[:, None], b[:, None])  # (B, T-2, D)
@@ -140,8 +141,8 @@ class Snake(nn.Module):
         path = torch.cat([a[:, None], inner, b[:, None]], 1)
         cap = cfg.max_step * m.neighbour_scale
         length = polyline_lengths(path)
-        iters = torch.zeros(bsz, dtype=torch.long)
-        active = torch.arange(bsz)
+        iters = torch.zeros(bsz, dtype=torch.long, device=a.device)
+        active = torch.arange(bsz, device=a.device)
         for _ in range(cfg.n_iter):
             if len(active) == 0:
                 break
@@ -242,7 +243,7 @@ def walk(paths: torch.Tensor, dx: float) -> StepResult:
     travelled = torch.clamp(lengths, max=dx)
     k = torch.searchsorted(cum.contiguous(), travelled[:, None].contiguous())[:, 0] - 1
     k = k.clamp(0, seg.shape[1] - 1)
-    rows = torch.arange(len(paths))
+    rows = torch.arange(len(paths), device=paths.device)
     lo, hi = paths[rows, k], paths[rows, k + 1]
     tiny = torch.finfo(paths.dtype).tiny
     frac = ((travelled - cum[rows, k]) / seg[rows, k].clamp_min(tiny)).clamp(0, 1)

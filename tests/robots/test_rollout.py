@@ -111,3 +111,16 @@ def test_servo_targets_reach():
     t = servo_targets(np.zeros((1, 1)), np.full((1, 1), 2.0), 40, 0.005)[0, :, 0]
     assert t[0] == pytest.approx(7.48 * (0.005 + 0.1))
     assert t[-1] == 2.0 and (np.diff(t) >= 0).all()
+
+
+def test_non_foot_ground_contact_is_detected(robot):
+    """With the fall thresholds relaxed, a fall is caught by the robot-floor contact counter."""
+    cfg = RolloutConfig(
+        motion_time=1.5, settle_time=0.1, fall_height=0.001, fall_tilt_deg=179, max_tilt_deg=179
+    )
+    ev = RolloutEvaluator(robot, cfg)
+    q = robot.stand.copy()
+    q[1] += 1.2
+    q[6] -= 1.2
+    assert ev.evaluate(robot.stand[None], q[None]).reasons == ["ground contact other than the feet"]
+    ev.close()
