@@ -6,17 +6,23 @@ import torch
 
 
 def orthonormalize(h: torch.Tensor, eps: float = 1e-300) -> torch.Tensor:
-    """Orthonormal basis of the column span of each matrix, by modified Gram-Schmidt.
+    """Orthonormal basis of the column span of each matrix: the Gram-Schmidt basis.
 
-    Faster than batched QR for the tiny (D, d) matrices here and differentiable.
+    Small batches use Householder QR with its columns' signs flipped to make R's diagonal
+    positive, which is the Gram-Schmidt basis; large batches run modified Gram-Schmidt, which
+    is faster there. Both give the same basis up to rounding, so results do not depend on the
+    batch size.
 
     Args:
         h: (..., D, d) matrices with d <= D.
-        eps: floor on column norms; a degenerate column yields a zero column.
+        eps: floor on column norms in Gram-Schmidt; a degenerate column yields a zero column.
 
     Returns:
         (..., D, d) matrices with orthonormal columns spanning the columns of ``h``.
     """
+    if h[..., 0, 0].numel() <= 512:
+        q, r = torch.linalg.qr(h)
+        return q * torch.sign(torch.diagonal(r, dim1=-2, dim2=-1)).unsqueeze(-2)
     cols: list[torch.Tensor] = []
     for c in range(h.shape[-1]):
         v = h[..., c]

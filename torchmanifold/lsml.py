@@ -74,8 +74,12 @@ class LSML(nn.Module):
     # -- internal, unchecked paths used in hot loops ------------------------------------------
     def _features_normalised(self, xn: torch.Tensor) -> torch.Tensor:
         """(B, D) normalised points -> (B, F) features."""
-        d2 = torch.cdist(xn, self.centres).square()  # (B, K)
-        phi = torch.exp(-d2 / (2 * self.sigma2))
+        # |x|^2 - 2 x.c + |c|^2: a third of cdist's cost on the small batches planners use; the
+        # cancellation error (~1e-14 in normalised units) is far below the width sigma^2 ~ 1
+        c = self.centres
+        d2 = torch.addmm(c.square().sum(1), xn, c.T, alpha=-2.0)  # (B, K)
+        d2 = (d2 + xn.square().sum(1, keepdim=True)).clamp_min(0)
+        phi = torch.exp(d2 / (-2 * self.sigma2))
         if self.constant_feature:
             phi = torch.cat([phi, torch.ones_like(phi[:, :1])], dim=1)
         return phi
@@ -84,7 +88,8 @@ class LSML(nn.Module):
         """(B, D) original-unit points -> (B, D, d) H in original units, unchecked."""
         th = self.theta if theta is None else theta
         phi = self._features_normalised((x - self.offset) / self.scale)
-        return self.scale * torch.einsum("rck,bk->brc", th, phi)
+        dim, d, f = th.shape
+        return (phi @ (self.scale * th.reshape(dim * d, f)).T).reshape(len(x), dim, d)
 
     def _basis(self, x: torch.Tensor) -> torch.Tensor:
         """(B, D) -> (B, D, d) orthonormal tangent basis, unchecked."""

@@ -57,10 +57,13 @@ class TaskSetup:
 
 
 def _cache_key(demos, cfg: ExperimentConfig) -> str:
+    """Hash of the demonstrations, the LSML config and torchmanifold's source: a model trained
+    by other code, even one differing only in rounding, is never reused."""
     h = hashlib.sha256()
     h.update(json.dumps([t.tolist() for t in demos.trajectories]).encode())
     h.update(repr(cfg.lsml).encode())
-    h.update(torchmanifold.io.FORMAT.encode() + str(torchmanifold.io.FORMAT_VERSION).encode())
+    for src in sorted(Path(torchmanifold.__file__).parent.glob("*.py")):
+        h.update(src.read_bytes())
     return h.hexdigest()[:16]
 
 

@@ -100,3 +100,14 @@ def test_training_works_with_autograd_disabled():
         (m1, r1) = _small()
     (m2, r2) = _small()
     assert torch.equal(m1.theta, m2.theta)
+
+
+def test_orthonormalize_is_the_same_basis_for_small_and_large_batches():
+    from torchmanifold import orthonormalize
+
+    h = torch.randn(600, 10, 2)
+    large = orthonormalize(h)  # Gram-Schmidt path
+    small = torch.cat([orthonormalize(h[i : i + 100]) for i in range(0, 600, 100)])  # QR path
+    torch.testing.assert_close(small, large, atol=1e-12, rtol=0)
+    eye = torch.eye(2).expand(600, 2, 2)
+    torch.testing.assert_close(large.transpose(1, 2) @ large, eye, atol=1e-12, rtol=0)
