@@ -86,21 +86,28 @@ class Kinematics:
             {"l": (B, 4, 4), "r": (B, 4, 4)} homogeneous transforms.
         """
         t = self._frames(q)
-        base = self._base(t, stance)
-        return {s: base @ t[self._sole_idx[s]][0] for s in "lr"}
+        return self._feet(t, self._base(t, stance))
 
     def com(self, q, stance: str | None = None) -> torch.Tensor:
         """Whole-body centre of mass: (B, 10 or 17) -> (B, 3) [m]."""
         t = self._frames(q)
-        tb = t[self._body_idx]  # (nbody, B, 4, 4)
-        com_b = (tb[..., :3, :3] @ self._ipos[:, None, :, None])[..., 0] + tb[..., :3, 3]
-        com = (self._mass[:, None, None] * com_b).sum(0) / self._mass.sum()
-        base = self._base(t, stance)
-        return (base[:, :3, :3] @ com[..., None])[..., 0] + base[:, :3, 3]
+        return self._com(t, self._base(t, stance))
 
     def sole_corners(self, q, stance: str) -> dict[str, torch.Tensor]:
         """World corners of both soles' rectangles: {"l": (B, 4, 3), "r": (B, 4, 3)} [m]."""
-        poses = self.foot_poses(q, stance)
+        t = self._frames(q)
+        return self._corners(self._feet(t, self._base(t, stance)))
+
+    def _feet(self, t: torch.Tensor, base: torch.Tensor) -> dict[str, torch.Tensor]:
+        return {s: base @ t[self._sole_idx[s]][0] for s in "lr"}
+
+    def _com(self, t: torch.Tensor, base: torch.Tensor) -> torch.Tensor:
+        tb = t[self._body_idx]  # (nbody, B, 4, 4)
+        com_b = (tb[..., :3, :3] @ self._ipos[:, None, :, None])[..., 0] + tb[..., :3, 3]
+        com = (self._mass[:, None, None] * com_b).sum(0) / self._mass.sum()
+        return (base[:, :3, :3] @ com[..., None])[..., 0] + base[:, :3, 3]
+
+    def _corners(self, poses: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         hx, hy = SOLE_HALF
         local = torch.tensor(
             [[hx, hy, 0, 1], [-hx, hy, 0, 1], [-hx, -hy, 0, 1], [hx, -hy, 0, 1]], dtype=self.dtype
@@ -108,7 +115,7 @@ class Kinematics:
         return {s: (poses[s][:, None] @ local[None, :, :, None])[..., :3, 0] for s in "lr"}
 
     def support_margin(
-        self, q, stance: str, double_tol: float = 2e-3
+        self, q, stance: str, double_tol: float = 4e-3
     ) -> tuple[torch.Tensor, list[str]]:
         """Signed distance of the CoM's ground projection to the edge of the support polygon.
 
@@ -124,8 +131,10 @@ class Kinematics:
         Returns:
             margins (B,) [m] and the support used per sample ("left", "right" or "double").
         """
-        corners = self.sole_corners(q, stance)
-        com = self.com(q, stance)[:, :2].numpy()
+        t = self._frames(q)  # forward kinematics once for the soles and the CoM
+        base = self._base(t, stance)
+        corners = self._corners(self._feet(t, base))
+        com = self._com(t, base)[:, :2].numpy()
         other = "r" if stance == "l" else "l"
         margins, supports = [], []
         for i in range(len(com)):
