@@ -10,7 +10,7 @@ from .exceptions import (
     InvalidArgumentError,
     TorchManifoldError,
 )
-from .fit import TrainingReport, fit_lsml, stack_data
+from .fit import TrainingReport, fit_lsml, stack_data, training_key
 from .io import load, read_metadata, save
 from .linalg import orthonormalize, principal_angle_sin2, singular_value_ratio
 from .lsml import LSML
@@ -27,6 +27,7 @@ __all__ = [
     "TrainingReport",
     "fit_lsml",
     "stack_data",
+    "training_key",
     "Projection",
     "ProjectionResult",
     "Snake",

@@ -10,17 +10,32 @@ from .exceptions import DimensionError, InvalidArgumentError
 
 
 def as_points(
-    name: str, x, dim: int | None = None, dtype: torch.dtype | None = None
+    name: str,
+    x,
+    dim: int | None = None,
+    dtype: torch.dtype | None = None,
+    device: torch.device | str | None = None,
 ) -> torch.Tensor:
-    """Return ``x`` as a finite (N, D) tensor, or raise naming ``name``.
+    """Return ``x`` as a finite real (N, D) tensor, or raise naming ``name``.
 
     Args:
         name: argument name used in error messages.
-        x: array-like of shape (N, D).
+        x: array-like of shape (N, D); complex values are rejected, not truncated.
         dim: required D, if any.
-        dtype: dtype to convert to (default: keep floating dtype, else float64).
+        dtype: dtype to convert to (default: keep floating dtype, else float64). The finite check
+            runs after the conversion, so values that overflow the dtype are caught.
+        device: device to move the result to, after the checks (default: leave where it is).
     """
-    t = torch.as_tensor(x)
+    try:
+        t = torch.as_tensor(x)
+    except (TypeError, ValueError, RuntimeError) as e:
+        raise InvalidArgumentError(
+            f"{name} must be a real (N, D) array; got {type(x).__name__}: {e}"
+        ) from e
+    if t.is_complex():
+        raise InvalidArgumentError(
+            f"{name} must be real; got complex dtype {t.dtype} (the imaginary part would be lost)"
+        )
     if dtype is not None:
         t = t.to(dtype)
     elif not t.is_floating_point():
@@ -39,6 +54,8 @@ def as_points(
         raise InvalidArgumentError(
             f"{name} contains NaN or inf, first at index {tuple(bad)}: {t[tuple(bad)].item()}"
         )
+    if device is not None:
+        t = t.to(device)
     return t
 
 
@@ -56,10 +73,26 @@ def non_negative(name: str, value: float) -> float:
     return float(value)
 
 
-def positive_int(name: str, value: int, minimum: int = 1) -> int:
-    """Raise unless ``value`` is an int >= ``minimum``."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise InvalidArgumentError(f"{name} must be an integer >= {minimum}; got {value!r}")
+def positive_int(name: str, value: int, minimum: int = 1, below: int | None = None) -> int:
+    """Raise unless ``value`` is an int >= ``minimum`` (and < ``below``, if given)."""
+    bad = isinstance(value, bool) or not isinstance(value, int) or value < minimum
+    if not bad and below is not None and value >= below:
+        bad = True
+    if bad:
+        rng = f">= {minimum}" if below is None else f"in [{minimum}, {below})"
+        raise InvalidArgumentError(f"{name} must be an integer {rng}; got {value!r}")
+    return value
+
+
+#: Dtypes that training and checkpoints support.
+FLOAT_DTYPES = {"float32": torch.float32, "float64": torch.float64}
+
+
+def float_dtype(name: str, value) -> torch.dtype:
+    """Raise unless ``value`` is torch.float32 or torch.float64 (half precision and integers are
+    not supported: the Cholesky solves need float32 at least)."""
+    if value not in FLOAT_DTYPES.values():
+        raise InvalidArgumentError(f"{name} must be torch.float32 or torch.float64; got {value!r}")
     return value
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import torch
 
+from ._validation import positive_int
 from .exceptions import InsufficientDataError
 from .fit import stack_data
 from .graph import neighbour_pairs
@@ -23,13 +24,30 @@ class Chart:
         model: the learned manifold (its anchors are the training points).
         data: the training data as given to :func:`torchmanifold.fit_lsml` (for the graph:
             temporal and cross-trajectory neighbours of trajectories).
-        n_neighbours: k of the k-NN graph.
-        cross_neighbours: forced neighbours on other trajectories.
+        n_neighbours: k of the k-NN graph; ``None`` (the default) uses the model's training graph
+            (:attr:`LSML.n_neighbours`).
+        cross_neighbours: forced neighbours on other trajectories; ``None`` uses the model's.
     """
 
     @torch.no_grad()
-    def __init__(self, model: LSML, data, n_neighbours: int = 8, cross_neighbours: int = 2) -> None:
+    def __init__(
+        self,
+        model: LSML,
+        data,
+        n_neighbours: int | None = None,
+        cross_neighbours: int | None = None,
+    ) -> None:
+        n_neighbours = model.n_neighbours if n_neighbours is None else n_neighbours
+        cross_neighbours = model.cross_neighbours if cross_neighbours is None else cross_neighbours
+        positive_int("n_neighbours", n_neighbours)
+        positive_int("cross_neighbours", cross_neighbours, minimum=0)
         x, ids, temporal = stack_data(data, model.theta.dtype)
+        if len(x) <= n_neighbours:
+            raise InsufficientDataError(
+                f"need more points than n_neighbours={n_neighbours}; got N={len(x)}"
+            )
+        self.n_neighbours = n_neighbours
+        self.cross_neighbours = cross_neighbours
         n = len(x)
         pairs, _ = neighbour_pairs(
             x / model.neighbour_scale, ids, n_neighbours, cross_neighbours, temporal

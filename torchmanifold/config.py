@@ -35,7 +35,7 @@ class LSMLConfig:
         init_noise: relative noise added to the PCA init of restarts after the first.
         holdout: fraction of neighbour pairs held out to report a test error.
         kmeans_iter: Lloyd iterations of the k-means that places the centres.
-        seed: seed of every random choice in training.
+        seed: seed of every random choice in training, 0 <= seed < 2**63.
     """
 
     manifold_dim: int = 2
@@ -74,7 +74,7 @@ class LSMLConfig:
         non_negative("init_noise", self.init_noise)
         fraction("holdout", self.holdout, open_right=True)
         positive_int("kmeans_iter", self.kmeans_iter)
-        positive_int("seed", self.seed, minimum=0)
+        positive_int("seed", self.seed, minimum=0, below=2**63)
 
 
 @dataclass(frozen=True)

@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import time
 from collections import deque
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import torch
 from tqdm.auto import tqdm
 
-from ._validation import as_points
+from ._validation import as_points, float_dtype
 from .config import LSMLConfig
 from .exceptions import DimensionError, InsufficientDataError, InvalidArgumentError
 from .graph import adjacency, nearest_neighbour_distances, neighbour_pairs
@@ -48,23 +52,54 @@ class TrainingReport:
     config: LSMLConfig = field(repr=False)
 
 
+#: Torch intra-op threads that training runs with. Parallel reductions and BLAS calls sum in an
+#: order that depends on the thread count, so training pins it (and restores the caller's count
+#: afterwards) to give bit-identical models whatever ``torch.set_num_threads`` says.
+TRAINING_THREADS = 1
+
+
+@contextmanager
+def pinned_threads(n: int = TRAINING_THREADS) -> Iterator[None]:
+    """Run the body with ``torch.set_num_threads(n)``; restore the previous count on exit.
+
+    The count is process-wide while the body runs (torch has no per-call setting), so torch work
+    in other Python threads of the process runs with ``n`` threads meanwhile; nothing outlives
+    the call, also when the body raises.
+    """
+    before = torch.get_num_threads()
+    if before != n:
+        torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        if torch.get_num_threads() != before:
+            torch.set_num_threads(before)
+
+
 def stack_data(data, dtype=torch.float64) -> tuple[torch.Tensor, torch.Tensor, bool]:
     """Validate training data and stack it.
 
     Args:
-        data: (N, D) point cloud or a list of (N_i, D) trajectories.
-        dtype: dtype of the result.
+        data: (N, D) point cloud or a list of (N_i, D) trajectories (real values; tensors that
+            require grad are detached).
+        dtype: dtype of the result, torch.float32 or torch.float64.
 
     Returns:
         points (N, D), trajectory id of each point (N,) long, and whether the input was
         trajectories (temporal neighbours apply).
+
+    Raises:
+        InvalidArgumentError: another dtype, complex or non-finite data.
+        DimensionError: bad shapes.
+        InsufficientDataError: an empty list of trajectories.
     """
+    float_dtype("dtype", dtype)
     if isinstance(data, torch.Tensor) or not isinstance(data, Sequence):
-        x = as_points("data", data, dtype=dtype)
+        x = as_points("data", data, dtype=dtype).detach()
         return x, torch.zeros(len(x), dtype=torch.long), False
     if len(data) == 0:
         raise InsufficientDataError("data is an empty list of trajectories")
-    trajs = [as_points(f"data[{i}]", t, dtype=dtype) for i, t in enumerate(data)]
+    trajs = [as_points(f"data[{i}]", t, dtype=dtype).detach() for i, t in enumerate(data)]
     dims = {t.shape[1] for t in trajs}
     if len(dims) != 1:
         raise DimensionError(f"all trajectories must have the same D; got D values {sorted(dims)}")
@@ -214,12 +249,24 @@ def fit_lsml(
     Returns:
         The trained model (best restart) and a :class:`TrainingReport`.
 
+    Training is bit-reproducible: the same data, config and dtype give the same model in any
+    process and under any ``torch.set_num_threads`` (it runs with :data:`TRAINING_THREADS`
+    threads and restores the caller's count); :func:`training_key` names that model.
+
     Raises:
-        InvalidArgumentError: NaN or inf in the data.
+        InvalidArgumentError: NaN, inf or complex values in the data, or a dtype other than
+            float32 and float64.
         DimensionError: bad shapes, or d >= D.
-        InsufficientDataError: fewer points than neighbours + 1, or fewer than 2 centres.
+        InsufficientDataError: fewer points than neighbours + 1, fewer than d + 2 distinct
+            points, fewer than 2 centres, or only coincident points as neighbours.
     """
     cfg = config or LSMLConfig()
+    float_dtype("dtype", dtype)
+    with pinned_threads(TRAINING_THREADS):
+        return _fit(data, cfg, progress, dtype)
+
+
+def _fit(data, cfg: LSMLConfig, progress: bool, dtype: torch.dtype) -> tuple[LSML, TrainingReport]:
     t0 = time.perf_counter()
     x, set_ids, temporal = stack_data(data, dtype)
     n, dim = x.shape
@@ -233,8 +280,10 @@ def fit_lsml(
     gen = torch.Generator().manual_seed(cfg.seed)
 
     distinct = torch.unique(x, dim=0)
-    if len(distinct) < 2:
-        raise InsufficientDataError(f"data has {len(distinct)} distinct point(s); need at least 2")
+    if len(distinct) < d + 2:
+        raise InsufficientDataError(
+            f"data has {len(distinct)} distinct point(s); need at least manifold_dim + 2 = {d + 2}"
+        )
     scale = nearest_neighbour_distances(distinct).median()  # duplicates would make it 0
     offset = x.mean(0)
     xn = (x - offset) / scale
@@ -247,7 +296,16 @@ def fit_lsml(
 
     centres = kmeans(xn, min(cfg.n_centres, n), cfg.kmeans_iter, gen)
     sigma2 = rbf_width(centres, cfg.width_scale)
-    model = LSML(dim, d, len(centres), n, cfg.constant_feature, dtype=dtype)
+    model = LSML(
+        dim,
+        d,
+        len(centres),
+        n,
+        cfg.constant_feature,
+        dtype=dtype,
+        n_neighbours=cfg.n_neighbours,
+        cross_neighbours=cfg.cross_neighbours,
+    )
     with torch.no_grad():
         model.centres.copy_(centres)
         model.sigma2.copy_(sigma2)
@@ -257,6 +315,12 @@ def fit_lsml(
 
     a, b = xn[train_pairs[:, 0]], xn[train_pairs[:, 1]]
     delta = b - a  # (P, D)
+    if not bool(delta.any()):
+        raise InsufficientDataError(
+            f"every training neighbour pair joins coincident points ({len(distinct)} distinct of "
+            f"N={n}); deduplicate the data or raise n_neighbours={cfg.n_neighbours} above the "
+            "number of copies of a point"
+        )
     with torch.no_grad():
         phi = model._features_normalised((a + b) / 2)  # (P, F)
     n_feat = phi.shape[1]
@@ -333,3 +397,46 @@ def fit_lsml(
         config=cfg,
     )
     return model, report
+
+
+def training_key(data, config: LSMLConfig | None = None, dtype=torch.float64) -> str:
+    """A key that changes whenever :func:`fit_lsml` could train a different model.
+
+    It covers the data (values after conversion to ``dtype``, trajectory ids, whether it is a
+    list of trajectories), every field of the config, the dtype, the source of torchmanifold,
+    the torch version and CPU capability, and the training thread policy
+    (:data:`TRAINING_THREADS`). Use it to key caches of trained models.
+
+    Args:
+        data: as for :func:`fit_lsml`.
+        config: as for :func:`fit_lsml` (``None`` means ``LSMLConfig()``).
+        dtype: as for :func:`fit_lsml`.
+
+    Returns:
+        A 64-character hexadecimal sha256 digest.
+    """
+    cfg = config or LSMLConfig()
+    x, ids, temporal = stack_data(data, dtype)
+    h = hashlib.sha256(b"torchmanifold.training_key/1\0")
+    parts = {
+        "config": asdict(cfg),
+        "dtype": str(dtype),
+        "shape": list(x.shape),
+        "temporal": temporal,
+        "torch": torch.__version__,
+        "cpu": torch.backends.cpu.get_cpu_capability(),
+        "threads": TRAINING_THREADS,
+    }
+    h.update(json.dumps(parts, sort_keys=True).encode())
+    h.update(x.contiguous().numpy().tobytes())
+    h.update(ids.contiguous().numpy().tobytes())
+    h.update(_source_digest().encode())
+    return h.hexdigest()
+
+
+def _source_digest() -> str:
+    """sha256 of torchmanifold's Python sources (file names and contents, sorted by name)."""
+    h = hashlib.sha256()
+    for f in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from ._validation import as_points
+from ._validation import as_points, positive_int
 from .exceptions import DimensionError
 from .linalg import orthonormalize
 
@@ -20,10 +20,13 @@ class LSML(nn.Module):
 
     The data normalisation (offset, scalar scale = median nearest-neighbour distance) lives in
     buffers, so callers work in original units. The training points are kept as ``anchors``:
-    projection starts from the nearest one. Training runs on the CPU; a trained model moves
-    with ``model.to(device)``, and projection, snakes and sampling then run where the model is
-    (a GPU is optional; CPU is what the tests cover). Build with :func:`torchmanifold.fit_lsml` or
-    :func:`torchmanifold.load`; the constructor makes an untrained model of the right shapes.
+    projection starts from the nearest one. The settings of the neighbour graph it was trained
+    on (``n_neighbours``, ``cross_neighbours``) are kept too, so that the step size and charts
+    rebuild the same graph. Training runs on the CPU; a trained model moves with
+    ``model.to(device)``, and projection, snakes and sampling then run where the model is:
+    queries are converted to the model's device and dtype (a GPU is optional; CPU is what the
+    tests cover). Build with :func:`torchmanifold.fit_lsml` or :func:`torchmanifold.load`; the
+    constructor makes an untrained model of the right shapes.
 
     Args:
         ambient_dim: D.
@@ -32,6 +35,9 @@ class LSML(nn.Module):
         n_anchors: N training points kept for projection starts.
         constant_feature: append a constant feature (F = K + 1 features instead of K).
         dtype: parameter dtype; float64 is what accuracy claims are made in.
+        n_neighbours: k of the k-NN training graph (:attr:`LSMLConfig.n_neighbours`).
+        cross_neighbours: forced neighbours per point on each other trajectory in the training
+            graph (:attr:`LSMLConfig.cross_neighbours`).
     """
 
     def __init__(
@@ -42,8 +48,13 @@ class LSML(nn.Module):
         n_anchors: int,
         constant_feature: bool = False,
         dtype: torch.dtype = torch.float64,
+        *,
+        n_neighbours: int = 8,
+        cross_neighbours: int = 2,
     ) -> None:
         super().__init__()
+        positive_int("n_neighbours", n_neighbours)
+        positive_int("cross_neighbours", cross_neighbours, minimum=0)
         if not 1 <= manifold_dim < ambient_dim:
             raise DimensionError(
                 f"manifold_dim must satisfy 1 <= d < D={ambient_dim}; got d={manifold_dim}"
@@ -52,6 +63,8 @@ class LSML(nn.Module):
         self.manifold_dim = manifold_dim
         self.n_centres = n_centres
         self.constant_feature = constant_feature
+        self.n_neighbours = n_neighbours
+        self.cross_neighbours = cross_neighbours
         n_feat = n_centres + int(constant_feature)
         self.theta = nn.Parameter(torch.zeros(ambient_dim, manifold_dim, n_feat, dtype=dtype))
         self.register_buffer("centres", torch.zeros(n_centres, ambient_dim, dtype=dtype))
@@ -68,14 +81,18 @@ class LSML(nn.Module):
     def extra_repr(self) -> str:
         return (
             f"D={self.ambient_dim}, d={self.manifold_dim}, K={self.n_centres}, "
-            f"constant_feature={self.constant_feature}, anchors={self.anchors.shape[0]}"
+            f"constant_feature={self.constant_feature}, anchors={self.anchors.shape[0]}, "
+            f"graph=(k={self.n_neighbours}, cross={self.cross_neighbours})"
         )
 
     # -- internal, unchecked paths used in hot loops ------------------------------------------
     def _features_normalised(self, xn: torch.Tensor) -> torch.Tensor:
         """(B, D) normalised points -> (B, F) features."""
-        # |x|^2 - 2 x.c + |c|^2: a third of cdist's cost on the small batches planners use; the
-        # cancellation error (~1e-14 in normalised units) is far below the width sigma^2 ~ 1
+        # |x|^2 - 2 x.c + |c|^2: a third of cdist's cost on the small batches planners use. Its
+        # cancellation error, about finfo(dtype).eps * (|x|^2 + |c|^2) in normalised units, is far
+        # below the width: sigma^2 = width_scale * (squared nearest-centre distance), in units of
+        # the squared median neighbour distance, is tens in trained models (30-62 in the shipped
+        # ones), not ~1.
         c = self.centres
         d2 = torch.addmm(c.square().sum(1), xn, c.T, alpha=-2.0)  # (B, K)
         d2 = (d2 + xn.square().sum(1, keepdim=True)).clamp_min(0)
@@ -97,7 +114,10 @@ class LSML(nn.Module):
 
     # -- public API -----------------------------------------------------------------------------
     def _check(self, x) -> torch.Tensor:
-        return as_points("x", x, dim=self.ambient_dim, dtype=self.theta.dtype)
+        """Validated (B, D) points on the model's device, in its dtype."""
+        return as_points(
+            "x", x, dim=self.ambient_dim, dtype=self.theta.dtype, device=self.theta.device
+        )
 
     def features(self, x: torch.Tensor) -> torch.Tensor:
         """RBF features of points.
@@ -115,7 +135,7 @@ class LSML(nn.Module):
         """Warping field H(x).
 
         Args:
-            x: (B, D) points in original units (converted to the model dtype).
+            x: (B, D) points in original units (converted to the model's dtype and device).
 
         Returns:
             (B, D, d) H(x); its columns span the estimated tangent space, not orthonormal.
