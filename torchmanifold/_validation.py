@@ -79,7 +79,7 @@ def positive_int(name: str, value: int, minimum: int = 1, below: int | None = No
     if not bad and below is not None and value >= below:
         bad = True
     if bad:
-        rng = f">= {minimum}" if below is None else f"in [{minimum}, {below})"
+        rng = f">= {minimum}" if below is None else f"in [{minimum}, {_power(below)})"
         raise InvalidArgumentError(f"{name} must be an integer {rng}; got {value!r}")
     return value
 
@@ -110,3 +110,10 @@ def choice(name: str, value: str, options: tuple[str, ...]) -> str:
     if value not in options:
         raise InvalidArgumentError(f"{name} must be one of {options}; got {value!r}")
     return value
+
+
+def _power(n: int) -> str:
+    """``2**63`` for a power of two above 2**16, else the number."""
+    if n > 2**16 and n & (n - 1) == 0:
+        return f"2**{n.bit_length() - 1}"
+    return str(n)

@@ -135,3 +135,80 @@ def test_duplicated_points_give_distinct_centres():
     )
     assert model.n_centres <= 40
     assert len(torch.unique(model.centres, dim=0)) == model.n_centres
+
+
+def test_two_distinct_points_rejected():
+    """Two points, each repeated, once trained into a model with train_error = nan."""
+    x = _cloud(2).repeat(20, 1)
+    with pytest.raises(
+        InsufficientDataError, match=r"data has 2 distinct point\(s\); need at least .* = 4"
+    ):
+        fit_lsml(x, LSMLConfig(n_iter=2, n_restarts=1))
+
+
+def test_only_coincident_neighbours_rejected():
+    """Enough distinct points, but each repeated more often than n_neighbours: every neighbour
+    pair has zero length, which once gave train_error = nan."""
+    x = _cloud(6).repeat(10, 1)
+    with pytest.raises(InsufficientDataError, match=r"every training neighbour pair joins coinc"):
+        fit_lsml(x, LSMLConfig(n_centres=5, n_iter=2, n_restarts=1))
+
+
+def test_input_that_requires_grad_is_detached():
+    x = _cloud(60)
+    cfg = LSMLConfig(n_centres=8, n_iter=2, n_restarts=1)
+    m1, _ = fit_lsml(x.clone().requires_grad_(True), cfg)
+    m2, _ = fit_lsml(x, cfg)
+    assert torch.equal(m1.theta, m2.theta)
+    assert not m1.anchors.requires_grad
+
+
+@pytest.mark.parametrize("dtype", [torch.float16, torch.bfloat16, torch.int64, torch.complex128])
+def test_unsupported_training_dtype_rejected(dtype):
+    with pytest.raises(
+        InvalidArgumentError, match=rf"dtype must be torch.float32 or torch.float64; got {dtype}"
+    ):
+        fit_lsml(_cloud(), dtype=dtype)
+
+
+def test_complex_data_rejected():
+    x = _cloud().to(torch.complex128) * (1 + 1j)
+    with pytest.raises(InvalidArgumentError, match="data must be real; got complex dtype"):
+        fit_lsml(x)
+
+
+def test_complex_query_rejected(sphere_model):
+    with pytest.raises(InvalidArgumentError, match="x must be real; got complex"):
+        sphere_model(torch.zeros(2, 10, dtype=torch.complex128))
+
+
+def test_non_numeric_data_rejected():
+    with pytest.raises(
+        InvalidArgumentError, match=r"data must be a real \(N, D\) array; got object"
+    ):
+        fit_lsml(object())
+
+
+def test_query_overflowing_the_model_dtype_rejected():
+    """1e300 is finite in float64 and inf in a float32 model: caught after the conversion."""
+    x = _cloud(60)
+    model, _ = fit_lsml(x, LSMLConfig(n_centres=8, n_iter=1, n_restarts=1), dtype=torch.float32)
+    q = torch.zeros(1, 5, dtype=torch.float64)
+    q[0, 1] = 1e300
+    with pytest.raises(
+        InvalidArgumentError, match=r"x contains NaN or inf, first at index \(0, 1\)"
+    ):
+        model(q)
+
+
+@pytest.mark.parametrize("seed", [2**63, 2**64, -1])
+def test_seed_out_of_range(seed):
+    with pytest.raises(
+        InvalidArgumentError, match=rf"seed must be an integer in \[0, 2\*\*63\); got {seed}"
+    ):
+        LSMLConfig(seed=seed)
+
+
+def test_largest_seed_trains():
+    model, _ = fit_lsml(_cloud(60), LSMLConfig(n_centres=8, n_iter=1, n_restarts=1, seed=2**63 - 1))
+    assert torch.isfinite(model.theta).all()
