@@ -218,7 +218,8 @@ def _balance(theta, eps, cfg: LSMLConfig) -> torch.Tensor:
     """Exact rescaling (c Theta, eps / c) that minimises the two homogeneous penalties."""
     a = cfg.lam_theta * theta.square().sum((1, 2, 3))
     b = cfg.lam_eps * eps.square().sum((1, 2))
-    c = (b / a.clamp_min(1e-300)).clamp_min(1e-300) ** 0.25
+    tiny = torch.finfo(theta.dtype).tiny  # 1e-300 would be 0 in float32
+    c = (b / a.clamp_min(tiny)).clamp_min(tiny) ** 0.25
     return theta * c[:, None, None, None]
 
 
