@@ -435,9 +435,9 @@ def training_key(data, config: LSMLConfig | None = None, dtype=torch.float64) ->
     return h.hexdigest()
 
 
-def _source_digest() -> str:
+def _source_digest(package: Path | None = None) -> str:
     """sha256 of torchmanifold's Python sources (file names and contents, sorted by name)."""
     h = hashlib.sha256()
-    for f in sorted(Path(__file__).parent.glob("*.py")):
+    for f in sorted((package or Path(__file__).parent).glob("*.py")):
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
     return h.hexdigest()
