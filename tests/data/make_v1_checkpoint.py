@@ -1,6 +1,8 @@
-"""Regenerate lsml_v1_circle.{safetensors,json}: a tiny format-version-1 checkpoint fixture.
+"""How lsml_v1_circle.{safetensors,json}, a tiny format-version-1 checkpoint fixture, was made.
 
-Run once per format change, from the repository root: python tests/data/make_v1_checkpoint.py
+It was run, from the repository root, with torchmanifold at checkpoint format 1 (commit 8c5da08).
+Since format 2, ``save`` writes format 2, so do not rerun it: the fixture is the record of an old
+file that must keep loading (with the format-1 graph defaults, n_neighbours=8, cross_neighbours=2).
 """
 
 import json
