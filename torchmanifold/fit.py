@@ -81,7 +81,7 @@ def stack_data(data, dtype=torch.float64) -> tuple[torch.Tensor, torch.Tensor, b
 
     Args:
         data: (N, D) point cloud or a list of (N_i, D) trajectories (real values; tensors that
-            require grad are detached).
+            require grad are detached, and all are moved to the CPU, where training runs).
         dtype: dtype of the result, torch.float32 or torch.float64.
 
     Returns:
@@ -95,11 +95,13 @@ def stack_data(data, dtype=torch.float64) -> tuple[torch.Tensor, torch.Tensor, b
     """
     float_dtype("dtype", dtype)
     if isinstance(data, torch.Tensor) or not isinstance(data, Sequence):
-        x = as_points("data", data, dtype=dtype).detach()
+        x = as_points("data", data, dtype=dtype, device="cpu").detach()
         return x, torch.zeros(len(x), dtype=torch.long), False
     if len(data) == 0:
         raise InsufficientDataError("data is an empty list of trajectories")
-    trajs = [as_points(f"data[{i}]", t, dtype=dtype).detach() for i, t in enumerate(data)]
+    trajs = [
+        as_points(f"data[{i}]", t, dtype=dtype, device="cpu").detach() for i, t in enumerate(data)
+    ]
     dims = {t.shape[1] for t in trajs}
     if len(dims) != 1:
         raise DimensionError(f"all trajectories must have the same D; got D values {sorted(dims)}")
