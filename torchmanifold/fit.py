@@ -438,8 +438,10 @@ def training_key(data, config: LSMLConfig | None = None, dtype=torch.float64) ->
 
 
 def _source_digest(package: Path | None = None) -> str:
-    """sha256 of torchmanifold's Python sources (file names and contents, sorted by name)."""
+    """sha256 of torchmanifold's Python sources, subpackages included (relative paths and
+    contents, sorted by path)."""
+    root = package or Path(__file__).parent
     h = hashlib.sha256()
-    for f in sorted((package or Path(__file__).parent).glob("*.py")):
-        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    for f in sorted(root.rglob("*.py")):
+        h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
     return h.hexdigest()

@@ -135,7 +135,9 @@ def test_key_changes_with_everything_that_changes_the_model(cloud, monkeypatch):
 
 def test_source_digest_covers_every_module(tmp_path):
     pkg = tmp_path / "torchmanifold"
-    shutil.copytree(Path(torchmanifold.__file__).parent, pkg)
+    shutil.copytree(
+        Path(torchmanifold.__file__).parent, pkg, ignore=shutil.ignore_patterns("__pycache__")
+    )
     assert tfit._source_digest(pkg) == tfit._source_digest()
     for name in ("snake.py", "fit.py", "__init__.py"):
         f = pkg / name
@@ -143,3 +145,6 @@ def test_source_digest_covers_every_module(tmp_path):
         f.write_bytes(text + b"\n")
         assert tfit._source_digest(pkg) != tfit._source_digest(), name
         f.write_bytes(text)
+    (pkg / "_sub").mkdir()
+    (pkg / "_sub" / "kernels.py").write_text("X = 1\n")  # a subpackage counts too
+    assert tfit._source_digest(pkg) != tfit._source_digest()
