@@ -1,16 +1,29 @@
-"""Demonstrated motions of the KHR-2HV: step forward, kick, step backward (seed section 5.1)."""
+"""Demonstrated motions of the KHR-2HV (step, kick, backstep, walk), their file format and families."""
 
-from .data import Demonstrations, load, read, save
+from .data import (
+    Demonstrations,
+    DemonstrationFormatError,
+    from_csv,
+    load,
+    load_demonstrations,
+    load_family,
+    read,
+    save,
+)
 from .diagnostics import Diagnostics, diagnose, plot_demonstrations
 from .generate import generate, generate_all
-from .tasks import TASKS, Keyframe, Task
+from .tasks import TASKS, Keyframe, MotionSpec
 
 __all__ = [
     "TASKS",
-    "Task",
+    "MotionSpec",
     "Keyframe",
     "Demonstrations",
+    "DemonstrationFormatError",
     "load",
+    "load_demonstrations",
+    "load_family",
+    "from_csv",
     "read",
     "save",
     "generate",

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict
-
 import numpy as np
 
 from ..exceptions import RobotError
 from ..khr2hv import Humanoid
 from ..rollout import RolloutEvaluator
-from .data import Demonstrations
+from .data import Demonstrations, keyframe_to_json
 from .record import check, perturb, play
-from .tasks import TASKS, Task
+from .tasks import TASKS, MotionSpec
 
 SIGMA = 0.005  # [m] standard deviation of the noise on every sole keyframe offset
 N_PERTURBED = 2
@@ -20,7 +18,7 @@ MAX_TRIES = 50
 
 def generate(
     robot: Humanoid,
-    task: Task,
+    task: MotionSpec,
     seed: int = 0,
     sigma: float = SIGMA,
     n_perturbed: int = N_PERTURBED,
@@ -44,7 +42,7 @@ def generate(
             f"the original {task.name} demonstration fails its check: {verdict.end_support}"
         )
     rng = np.random.default_rng(seed)
-    kept, rejected, tries = [original], [], 0
+    kept, kept_kf, rejected, tries = [original], [task.keyframes], [], 0
     while len(kept) < 1 + n_perturbed:
         if tries >= MAX_TRIES:
             raise RuntimeError(
@@ -60,6 +58,7 @@ def generate(
         v = check(ev, traj)
         if v.valid and v.end_support == task.end_support:
             kept.append(traj)
+            kept_kf.append(kf)
         else:
             bad = sorted({r for r in v.reasons if r != "ok"})
             rejected.append(f"try {tries}: end support {v.end_support}, invalid: {bad}")
@@ -67,23 +66,35 @@ def generate(
         "seed": seed,
         "sigma_m": sigma,
         "perturbation": "N(0, sigma^2) on every sole offset of every keyframe but the first",
+        "n_perturbed": n_perturbed,
+        "max_tries": MAX_TRIES,
         "tries": tries,
         "rejected": rejected,
         "end_support": task.end_support,
         "paper_length": task.paper_length,
         "description": task.description,
-        "keyframes": [asdict(k) for k in task.keyframes],
+        "motion": task.name,
+        "duration_s": task.duration,
+        "keyframes": [keyframe_to_json(k) for k in task.keyframes],
         "made_by": "python -m robots.demonstrations (robots/demonstrations/generate.py)",
     }
     return Demonstrations(
-        task.name, robot.planning_joints, float(robot.model.opt.timestep), kept, meta
+        task.name,
+        robot.planning_joints,
+        float(robot.model.opt.timestep),
+        kept,
+        meta,
+        keyframes=kept_kf,
+        labels=["original"] + [f"perturbed {i}" for i in range(1, len(kept))],
     )
 
 
-def generate_all(robot: Humanoid, seed: int = 0) -> dict[str, Demonstrations]:
-    """Demonstrations of every task, each seeded with ``seed``."""
+def generate_all(
+    robot: Humanoid, seed: int = 0, names: list[str] | None = None
+) -> dict[str, Demonstrations]:
+    """Demonstrations of every task (or of ``names``), each seeded with ``seed``."""
     ev = RolloutEvaluator(robot)
     try:
-        return {name: generate(robot, task, seed, evaluator=ev) for name, task in TASKS.items()}
+        return {name: generate(robot, TASKS[name], seed, evaluator=ev) for name in (names or TASKS)}
     finally:
         ev.close()

@@ -10,10 +10,12 @@ import numpy as np
 from ..ik import LegIK
 from ..khr2hv import Humanoid
 from ..rollout import RolloutEvaluator
-from .tasks import Keyframe, Task, sole_offsets
+from .tasks import Keyframe, MotionSpec, sole_offsets
 
 
-def play(robot: Humanoid, task: Task, keyframes: tuple[Keyframe, ...] | None = None) -> np.ndarray:
+def play(
+    robot: Humanoid, task: MotionSpec, keyframes: tuple[Keyframe, ...] | None = None
+) -> np.ndarray:
     """Simulate the robot following the task's sole keyframes from the standing pose.
 
     Every 5 ms the sole targets are interpolated, solved by leg IK into servo targets and sent
@@ -67,7 +69,7 @@ def check(evaluator: RolloutEvaluator, traj: np.ndarray) -> Check:
     return Check(bool(res.valid.all()), res.reasons, res.support[-1])
 
 
-def perturb(task: Task, rng: np.random.Generator, sigma: float) -> tuple[Keyframe, ...]:
+def perturb(task: MotionSpec, rng: np.random.Generator, sigma: float) -> tuple[Keyframe, ...]:
     """Keyframes with N(0, sigma^2) noise on every sole offset after the standing one [m]."""
     out = [task.keyframes[0]]
     for k in task.keyframes[1:]:

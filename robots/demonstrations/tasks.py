@@ -1,4 +1,4 @@
-"""The three demonstrated tasks as Cartesian keyframes of the soles in the torso frame."""
+"""The demonstrated motions as Cartesian keyframes of the soles in the torso frame (`MotionSpec`)."""
 
 from __future__ import annotations
 
@@ -23,15 +23,16 @@ class Keyframe:
 
 
 @dataclass(frozen=True)
-class Task:
-    """A demonstrated motion.
+class MotionSpec:
+    """A demonstrated motion as sole keyframes: what `record.play` turns into a trajectory.
 
     Attributes:
-        name: "step", "kick" or "backstep".
+        name: "step", "kick", "backstep" or "walk".
         keyframes: sole keyframes; the first is the standing pose (zero offsets).
         duration: recorded time [s]; samples = duration / 5 ms + 1.
         end_support: support phase the motion must end in ("double", "left", "right").
-        paper_length: the paper's demonstration length in samples (seed section 5.1).
+        paper_length: the paper's demonstration length in samples (seed section 5.1), or None
+            for a task the paper lacks (walk).
         description: what the motion does.
     """
 
@@ -39,7 +40,7 @@ class Task:
     keyframes: tuple[Keyframe, ...]
     duration: float
     end_support: str
-    paper_length: int
+    paper_length: int | None
     description: str
 
 
@@ -50,7 +51,7 @@ class Task:
 SHIFT, DROP = 0.043, 0.012
 STEP, LIFT = 0.04, 0.03
 
-STEP_TASK = Task(
+STEP_TASK = MotionSpec(
     name="step",
     keyframes=(
         Keyframe(0.00, (0, 0, 0), (0, 0, 0)),
@@ -67,7 +68,7 @@ STEP_TASK = Task(
     "down, centre the torso; ends in double support with the left foot ahead",
 )
 
-KICK_TASK = Task(
+KICK_TASK = MotionSpec(
     name="kick",
     keyframes=(
         Keyframe(0.00, (0, 0, 0), (0, 0, 0)),
@@ -82,7 +83,7 @@ KICK_TASK = Task(
     "6 cm forward and 4.5 cm up; ends balanced on the right foot with the left foot in the air",
 )
 
-BACKSTEP_TASK = Task(
+BACKSTEP_TASK = MotionSpec(
     name="backstep",
     keyframes=(
         Keyframe(0.00, (0, 0, 0), (0, 0, 0)),
@@ -99,11 +100,35 @@ BACKSTEP_TASK = Task(
     "down, centre the torso; ends in double support with the left foot behind",
 )
 
-TASKS = {t.name: t for t in (STEP_TASK, KICK_TASK, BACKSTEP_TASK)}
+# The walk: the step above, then its mirror image with the right leg. After the first step the
+# left sole is STEP / 2 ahead of the torso and the right one STEP / 2 behind; the weight goes onto
+# the left foot (both soles -y), the right foot lifts, swings WALK_SWING forward (it lands 2 cm
+# ahead of the left one) and comes down, and the torso centres between the feet.
+WALK_SWING = 0.06
+_L, _R, _O = STEP / 2, -STEP / 2, 0.60
+WALK_TASK = MotionSpec(
+    name="walk",
+    keyframes=STEP_TASK.keyframes
+    + (
+        Keyframe(_O + 0.16, (_L, -SHIFT, DROP), (_R, -SHIFT, DROP)),
+        Keyframe(_O + 0.26, (_L, -SHIFT, DROP), (_R, -SHIFT, DROP + LIFT)),
+        Keyframe(_O + 0.38, (_L, -SHIFT, DROP), (_R + WALK_SWING, -SHIFT, DROP + LIFT)),
+        Keyframe(_O + 0.47, (_L, -SHIFT, DROP), (_R + WALK_SWING, -SHIFT, DROP)),
+        Keyframe(_O + 0.60, (_L - WALK_SWING / 2, 0, DROP), (_R + WALK_SWING / 2, 0, DROP)),
+    ),
+    duration=1.24,
+    end_support="double",
+    paper_length=None,
+    description="two steps: the left step forward, then the right foot lifts, swings 6 cm "
+    "forward past the left one and is put down; ends in double support, the right foot 2 cm "
+    "ahead",
+)
+
+TASKS = {t.name: t for t in (STEP_TASK, KICK_TASK, BACKSTEP_TASK, WALK_TASK)}
 
 
 def sole_offsets(
-    task: Task, t: np.ndarray, keyframes: tuple[Keyframe, ...] | None = None
+    task: MotionSpec, t: np.ndarray, keyframes: tuple[Keyframe, ...] | None = None
 ) -> np.ndarray:
     """Sole offsets at times t, smoothstep-interpolated between keyframes: (T,) -> (T, 2, 3)."""
     kf = keyframes or task.keyframes
