@@ -1,8 +1,8 @@
-"""Demonstrated motions of the KHR-2HV (step, kick, backstep, walk), their file format and families."""
+"""Demonstrated motions of the KHR-2HV: step, kick, backstep, walk; their file format, families."""
 
 from .data import (
-    Demonstrations,
     DemonstrationFormatError,
+    Demonstrations,
     from_csv,
     load,
     load_demonstrations,

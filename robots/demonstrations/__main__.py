@@ -1,13 +1,50 @@
-"""`python -m robots.demonstrations [--out DIR] [--seed N]`: regenerate every demonstration file."""
+"""`python -m robots.demonstrations [--out DIR] [--seed N] [--only NAME ...] [--families]
+[--check]`: regenerate the demonstration files (default: every shipped task into the shipped
+folder), or with --families the families (into DIR/families). A file whose trajectories agree with
+the fresh recording to 1e-9 and whose metadata is the same is left as it is (no churn of the
+last bits); with --check nothing is written and a difference exits 1."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+import time
 from pathlib import Path
 
+import numpy as np
+
 from ..khr2hv import load
-from .data import DATA_DIR, save
+from ..rollout import RolloutEvaluator
+from .data import DATA_DIR, Demonstrations, read, save
+from .families import FAMILIES, generate_family
 from .generate import generate_all
+from .tasks import TASKS
+
+
+def _compare(fresh: Demonstrations, path: Path) -> str:
+    if not path.is_file():
+        return "missing"
+    old = read(path)
+    if len(old.trajectories) != len(fresh.trajectories):
+        return f"{len(old.trajectories)} trajectories in the file, {len(fresh.trajectories)} made"
+    if any(a.shape != b.shape for a, b in zip(old.trajectories, fresh.trajectories, strict=True)):
+        return "lengths differ"
+    err = max(
+        np.abs(a - b).max() for a, b in zip(old.trajectories, fresh.trajectories, strict=True)
+    )
+    return f"max difference {err:.1e}" + (" ok" if err <= 1e-9 else " DIFFERS")
+
+
+def _write(demos: Demonstrations, path: Path, check: bool) -> tuple[str, bool]:
+    """Compare with the file, then write unless checking or unchanged; (verdict, failed)."""
+    verdict = _compare(demos, path)
+    same = verdict.endswith(" ok") and read(path).metadata == json.loads(json.dumps(demos.metadata))
+    if check:
+        return f"{path}: {verdict}" + ("" if same else ", metadata differs"), not same
+    if same:
+        return f"{path} unchanged ({verdict})", False
+    return f"-> {save(demos, path)}", False
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -16,13 +53,36 @@ def main(argv: list[str] | None = None) -> None:
         "--out", type=Path, default=DATA_DIR, help="output folder (default: the shipped data)"
     )
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--only", nargs="+", choices=sorted(TASKS), help="tasks to regenerate")
+    p.add_argument("--families", action="store_true", help="the demonstration families instead")
+    p.add_argument("--check", action="store_true", help="compare to the files; write nothing")
     args = p.parse_args(argv)
-    for name, demos in generate_all(load(), args.seed).items():
-        path = save(demos, args.out / f"{name}.json")
-        lengths = [len(t) for t in demos.trajectories]
-        meta = demos.metadata
-        rejected = len(meta["rejected"])
-        print(f"{name}: lengths {lengths}, tries {meta['tries']}, rejected {rejected} -> {path}")
+    robot = load()
+    failed = False
+    t0 = time.perf_counter()
+    if not args.families:
+        for name, demos in generate_all(robot, args.seed, args.only).items():
+            meta = demos.metadata
+            lengths = [len(t) for t in demos.trajectories]
+            line = f"{name}: lengths {lengths}, tries {meta['tries']}, "
+            line += f"rejected {len(meta['rejected'])}"
+            verdict, bad = _write(demos, args.out / f"{name}.json", args.check)
+            failed |= bad
+            print(f"{line}; {verdict}")
+    else:
+        ev = RolloutEvaluator(robot)
+        for name in args.only or FAMILIES:
+            if name not in FAMILIES:
+                continue
+            demos = generate_family(robot, name, evaluator=ev)
+            line = f"{name} family: {demos.parameter['name']} {demos.parameters}"
+            verdict, bad = _write(demos, args.out / "families" / f"{name}.json", args.check)
+            failed |= bad
+            print(f"{line}; {verdict}")
+        ev.close()
+    print(f"{time.perf_counter() - t0:.1f} s")
+    if failed:
+        sys.exit(1)
 
 
 if __name__ == "__main__":

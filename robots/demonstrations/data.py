@@ -296,7 +296,7 @@ def _validate(raw: Any, path, joint_names: Sequence[str] | None) -> Demonstratio
         _fail(
             path,
             "format_version",
-            f"version {version} is newer than this code reads ({FORMAT_VERSION}); update manifold-rrt",
+            f"version {version} is newer than this code reads ({FORMAT_VERSION}); upgrade",
         )
     for key in _TOP_KEYS:
         if key not in raw:

@@ -1,4 +1,4 @@
-"""The demonstrated motions as Cartesian keyframes of the soles in the torso frame (`MotionSpec`)."""
+"""The demonstrated motions as sole keyframes in the torso frame (`MotionSpec`, `TASKS`)."""
 
 from __future__ import annotations
 
