@@ -11,10 +11,19 @@ from .data import (
     save,
 )
 from .diagnostics import Diagnostics, diagnose, plot_demonstrations
+from .families import FAMILIES, FamilySpec, generate_family
 from .generate import generate, generate_all
+from .task import TARGETS, Task, TaskTarget, as_task
 from .tasks import TASKS, Keyframe, MotionSpec
 
 __all__ = [
+    "Task",
+    "TaskTarget",
+    "TARGETS",
+    "as_task",
+    "FAMILIES",
+    "FamilySpec",
+    "generate_family",
     "TASKS",
     "MotionSpec",
     "Keyframe",

@@ -115,6 +115,28 @@ class Demonstrations:
     parameters: list[float] | None = None
     labels: list[str] | None = None
 
+    def __repr__(self) -> str:
+        lengths = [len(t) for t in self.trajectories]
+        extra = "" if self.parameters is None else f", {self.parameter['name']}={self.parameters}"
+        return f"Demonstrations(task={self.task!r}, dt={self.dt}, lengths={lengths}{extra})"
+
+    def motion(self):
+        """The nominal keyframes as a `MotionSpec`, rebuilt from the metadata, or None when the
+        file does not record them (e.g. imported)."""
+        from .tasks import MotionSpec
+
+        m = self.metadata
+        if not all(k in m for k in ("keyframes", "duration_s", "end_support")):
+            return None
+        return MotionSpec(
+            name=m.get("motion", self.task),
+            keyframes=_keyframes(None, "metadata.keyframes", m["keyframes"]),
+            duration=float(m["duration_s"]),
+            end_support=m["end_support"],
+            paper_length=m.get("paper_length"),
+            description=m.get("description", ""),
+        )
+
     @property
     def original(self) -> np.ndarray:
         """(T, 10) the hand-crafted trajectory."""
