@@ -24,7 +24,7 @@ def test_every_transition_valid_and_intended_end_support(robot, evaluator, demos
         assert res.support[-1] == TASKS[task].end_support, (task, i, res.support[-1])
 
 
-@pytest.mark.parametrize("task", list(TASKS))
+@pytest.mark.parametrize("task", [t for t in TASKS if TASKS[t].paper_length is not None])
 def test_lengths_within_20_percent_of_the_paper(demos, task):
     paper = TASKS[task].paper_length
     for traj in demos[task].trajectories:
@@ -36,8 +36,10 @@ def test_three_distinct_trajectories_with_metadata(demos, task):
     d = demos[task]
     assert len(d.trajectories) == 3 and d.dt == 0.005
     assert d.joint_names[0] == "l_hip_roll" and len(d.joint_names) == 10
-    for key in ("seed", "sigma_m", "tries", "rejected", "keyframes", "made_by"):
+    for key in ("seed", "sigma_m", "n_perturbed", "tries", "rejected", "keyframes", "made_by"):
         assert key in d.metadata
+    assert d.keyframes is not None and d.keyframes[0] == TASKS[task].keyframes
+    assert d.keyframes[1] != d.keyframes[0] and d.keyframes[2] != d.keyframes[1]
     assert d.metadata["tries"] == 2 + len(d.metadata["rejected"])
     assert np.abs(d.trajectories[1] - d.trajectories[0]).max() > 0.01  # perturbed, not copies
 
@@ -65,7 +67,7 @@ def test_com_over_the_stance_sole_while_the_foot_is_in_the_air(robot, demos):
     """Whenever the swing sole is clearly off the floor (> 5 mm), the CoM's ground projection
     lies inside the right sole. (Near touch-down the kinematic split into single and double
     support is blurred by servo compliance; the evaluator's physics judges those points.)"""
-    for task in TASKS:
+    for task in ("step", "kick", "backstep"):
         for i, traj in enumerate(demos[task].trajectories):
             dg = diagnose(robot, traj, 0.005)
             air = dg.left_sole[:, 2] > 0.005
@@ -80,23 +82,26 @@ def test_regeneration_reproduces_the_shipped_files(robot, demos, tmp_path):
         for a, b in zip(fresh[task].trajectories, demos[task].trajectories, strict=True):
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
         assert json.loads(json.dumps(fresh[task].metadata)) == demos[task].metadata
+        assert fresh[task].keyframes == demos[task].keyframes
 
 
 def test_bad_files_are_rejected(tmp_path):
     (tmp_path / "x.json").write_text('{"format": "other"}')
-    with pytest.raises(RobotError, match="is not a demonstrations file"):
+    with pytest.raises(RobotError, match="not a demonstrations file"):
         read(tmp_path / "x.json")
     (tmp_path / "y.json").write_text("{ not json")
     with pytest.raises(RobotError, match="cannot read demonstrations"):
         read(tmp_path / "y.json")
     with pytest.raises(
-        RobotError, match=r"unknown task 'walk'; choose one of \['backstep', 'kick', 'step'\]"
+        RobotError,
+        match=r"unknown task 'run'; choose one of \['backstep', 'kick', 'step', 'walk'\]",
     ):
-        load("walk")
+        load("run")
 
 
 def test_shipped_files_exist():
-    assert sorted(p.stem for p in DATA_DIR.glob("*.json")) == ["backstep", "kick", "step"]
+    assert sorted(p.stem for p in DATA_DIR.glob("*.json")) == ["backstep", "kick", "step", "walk"]
+    assert sorted(TASKS) == ["backstep", "kick", "step", "walk"]
 
 
 def test_plot(robot, demos, tmp_path):
