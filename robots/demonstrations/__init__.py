@@ -14,7 +14,7 @@ from .diagnostics import Diagnostics, diagnose, plot_demonstrations
 from .families import FAMILIES, FamilySpec, generate_family
 from .generate import generate, generate_all
 from .task import TARGETS, Task, TaskTarget, as_task
-from .tasks import TASKS, Keyframe, MotionSpec
+from .tasks import MOTIONS, TASKS, Keyframe, MotionSpec
 
 __all__ = [
     "Task",
@@ -25,6 +25,7 @@ __all__ = [
     "FamilySpec",
     "generate_family",
     "TASKS",
+    "MOTIONS",
     "MotionSpec",
     "Keyframe",
     "Demonstrations",

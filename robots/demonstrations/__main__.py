@@ -19,7 +19,7 @@ from ..rollout import RolloutEvaluator
 from .data import DATA_DIR, Demonstrations, read, save
 from .families import FAMILIES, generate_family
 from .generate import generate_all
-from .tasks import TASKS
+from .tasks import MOTIONS
 
 
 def _compare(fresh: Demonstrations, path: Path) -> str:
@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> None:
         "--out", type=Path, default=DATA_DIR, help="output folder (default: the shipped data)"
     )
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--only", nargs="+", choices=sorted(TASKS), help="tasks to regenerate")
+    p.add_argument("--only", nargs="+", choices=sorted(MOTIONS), help="tasks to regenerate")
     p.add_argument("--families", action="store_true", help="the demonstration families instead")
     p.add_argument("--check", action="store_true", help="compare to the files; write nothing")
     args = p.parse_args(argv)

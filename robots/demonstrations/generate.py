@@ -9,7 +9,7 @@ from ..khr2hv import Humanoid
 from ..rollout import RolloutEvaluator
 from .data import Demonstrations, keyframe_to_json
 from .record import check, perturb, play
-from .tasks import TASKS, MotionSpec
+from .tasks import MOTIONS, MotionSpec
 
 SIGMA = 0.005  # [m] standard deviation of the noise on every sole keyframe offset
 N_PERTURBED = 2
@@ -92,9 +92,11 @@ def generate(
 def generate_all(
     robot: Humanoid, seed: int = 0, names: list[str] | None = None
 ) -> dict[str, Demonstrations]:
-    """Demonstrations of every task (or of ``names``), each seeded with ``seed``."""
+    """Demonstrations of every shipped motion (`MOTIONS`, or ``names``), seeded with ``seed``."""
     ev = RolloutEvaluator(robot)
     try:
-        return {name: generate(robot, TASKS[name], seed, evaluator=ev) for name in (names or TASKS)}
+        return {
+            name: generate(robot, MOTIONS[name], seed, evaluator=ev) for name in (names or MOTIONS)
+        }
     finally:
         ev.close()

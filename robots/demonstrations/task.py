@@ -11,7 +11,7 @@ import numpy as np
 
 from ..exceptions import RobotError
 from .data import Demonstrations, load_demonstrations
-from .tasks import TASKS, MotionSpec
+from .tasks import MOTIONS, MotionSpec
 
 FEET = ("l", "r")
 SUPPORTS = ("double", "left", "right")
@@ -134,15 +134,15 @@ class Task:
     @classmethod
     def shipped(cls, name: str) -> Task:
         """A shipped task ("step", "kick", "backstep", "walk") with its keyframes and target."""
-        if name not in TASKS:
-            raise RobotError(f"unknown task {name!r}; choose one of {sorted(TASKS)}")
+        if name not in MOTIONS:
+            raise RobotError(f"unknown task {name!r}; choose one of {sorted(MOTIONS)}")
         from .families import FAMILIES
 
         family = FAMILIES.get(name)
         return cls(
             name,
             load_demonstrations(name),
-            TASKS[name],
+            MOTIONS[name],
             TARGETS[name],
             family.motion if family is not None else None,
         )
@@ -164,6 +164,6 @@ def as_task(task: Task | str | os.PathLike) -> Task:
     if isinstance(task, Task):
         return task
     s = os.fspath(task)
-    if isinstance(s, str) and s in TASKS:
+    if isinstance(s, str) and s in MOTIONS:
         return Task.shipped(s)
     return Task.from_file(s)

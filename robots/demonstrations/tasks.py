@@ -1,4 +1,4 @@
-"""The demonstrated motions as sole keyframes in the torso frame (`MotionSpec`, `TASKS`)."""
+"""The demonstrated motions as sole keyframes in the torso frame (`MotionSpec`, `MOTIONS`)."""
 
 from __future__ import annotations
 
@@ -124,7 +124,10 @@ WALK_TASK = MotionSpec(
     "ahead",
 )
 
-TASKS = {t.name: t for t in (STEP_TASK, KICK_TASK, BACKSTEP_TASK, WALK_TASK)}
+TASKS = {t.name: t for t in (STEP_TASK, KICK_TASK, BACKSTEP_TASK)}
+"""The paper's three tasks (Table 1)."""
+MOTIONS = {**TASKS, WALK_TASK.name: WALK_TASK}
+"""Every shipped motion: the paper's three and the long-horizon walk."""
 
 
 def sole_offsets(

@@ -8,6 +8,7 @@ import pytest
 from robots import RobotError
 from robots.demonstrations import (
     FAMILIES,
+    MOTIONS,
     TARGETS,
     TASKS,
     Task,
@@ -24,11 +25,11 @@ from robots.demonstrations.data import DATA_DIR, FAMILY_DIR
 # ------------------------------------------------------------------------------------- Task
 
 
-@pytest.mark.parametrize("name", list(TASKS))
+@pytest.mark.parametrize("name", list(MOTIONS))
 def test_shipped_tasks(name):
     t = Task.shipped(name)
-    assert t.name == name and t.motion is TASKS[name] and t.target is TARGETS[name]
-    assert t.end_support == TASKS[name].end_support
+    assert t.name == name and t.motion is MOTIONS[name] and t.target is TARGETS[name]
+    assert t.end_support == MOTIONS[name].end_support
     np.testing.assert_array_equal(t.start, t.demonstrations.original[0])
     np.testing.assert_array_equal(t.goal, t.demonstrations.original[-1])
     assert (t.generator is not None) == (name in FAMILIES)
@@ -135,4 +136,4 @@ def test_families_regenerate_to_1e_9_every_transition_valid(robot, evaluator, ta
     for v, traj in zip(shipped.parameters, shipped.trajectories, strict=True):
         res = evaluator.evaluate(traj[:-1], traj[1:])
         assert res.valid.all(), (task, v, sorted(set(res.reasons)))
-        assert res.support[-1] == TASKS[task].end_support, (task, v)
+        assert res.support[-1] == MOTIONS[task].end_support, (task, v)
