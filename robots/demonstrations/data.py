@@ -1,7 +1,7 @@
 """The demonstration file format (version 2): reading, validating, writing, importing CSV.
 
-A demonstration file is UTF-8 JSON, written by :func:`save` in one canonical layout (lists of
-numbers on one line, two-space-free one-space indent, floats in shortest round-trip form), so
+A demonstration file is UTF-8 JSON, written by :func:`save` in one canonical layout (a flat list of
+numbers on one line, one space of indent a level, floats in shortest round-trip form), so
 that ``save(load_demonstrations(p), p)`` rewrites a saved file byte for byte::
 
     {

@@ -72,11 +72,12 @@ def plot_demonstrations(robot: Humanoid, demos: Demonstrations, path=None):
 
     kin = Kinematics(robot)
     fig, ax = plt.subplots(1, 4, figsize=(18, 4))
-    colours = ["tab:blue", "tab:orange", "tab:green"]
+    colours = [f"C{i}" for i in range(10)]
+    labels = demos.trajectory_labels()
     for i, traj in enumerate(demos.trajectories):
         dg = diagnose(robot, traj, demos.dt, kin=kin)
-        label = "original" if i == 0 else f"perturbed {i}"
-        c = colours[i % 3]
+        label = labels[i]
+        c = colours[i % 10]
         if i == 0:
             for j in range(traj.shape[1]):
                 ax[0].plot(dg.time, traj[:, j], lw=1, label=demos.joint_names[j])
