@@ -1,16 +1,39 @@
-"""Demonstrated motions of the KHR-2HV: step forward, kick, step backward (seed section 5.1)."""
+"""Demonstrated motions of the KHR-2HV: step, kick, backstep, walk; their file format, families."""
 
-from .data import Demonstrations, load, read, save
+from .data import (
+    DemonstrationFormatError,
+    Demonstrations,
+    from_csv,
+    load,
+    load_demonstrations,
+    load_family,
+    read,
+    save,
+)
 from .diagnostics import Diagnostics, diagnose, plot_demonstrations
+from .families import FAMILIES, FamilySpec, generate_family
 from .generate import generate, generate_all
-from .tasks import TASKS, Keyframe, Task
+from .task import TARGETS, Task, TaskTarget, as_task
+from .tasks import MOTIONS, TASKS, Keyframe, MotionSpec
 
 __all__ = [
-    "TASKS",
     "Task",
+    "TaskTarget",
+    "TARGETS",
+    "as_task",
+    "FAMILIES",
+    "FamilySpec",
+    "generate_family",
+    "TASKS",
+    "MOTIONS",
+    "MotionSpec",
     "Keyframe",
     "Demonstrations",
+    "DemonstrationFormatError",
     "load",
+    "load_demonstrations",
+    "load_family",
+    "from_csv",
     "read",
     "save",
     "generate",
