@@ -8,19 +8,42 @@ from .evaluation import (
     FreeEvaluator,
     GuardedEvaluation,
     RegionEvaluator,
+    TimeoutEvaluator,
     evaluate_guarded,
 )
 from .exceptions import InvalidConfigError, InvalidProblemError, PlannerError
+from .goals import ConfigurationGoal, Goal
 from .manifold_rrt import ManifoldRRT
 from .metrics import smoothness_nrmse
 from .plotting import plot_tree
 from .problem import PlanningProblem
 from .result import PlanMetrics, PlanResult, PlanStatus
 from .rrt import RRT
+from .space import (
+    CompiledLSMLSpace,
+    ManifoldSpace,
+    Nearest,
+    Space,
+    TorchLSMLSpace,
+    VectorSpace,
+    lsml_space,
+)
 from .step_size import neighbour_step_size
+from .stream import RandomStream, RecordedStream
 
 __all__ = [
     "PlanningProblem",
+    "Goal",
+    "ConfigurationGoal",
+    "Space",
+    "VectorSpace",
+    "ManifoldSpace",
+    "TorchLSMLSpace",
+    "CompiledLSMLSpace",
+    "Nearest",
+    "lsml_space",
+    "RandomStream",
+    "RecordedStream",
     "RRTConfig",
     "ManifoldRRTConfig",
     "RRT",
@@ -34,6 +57,7 @@ __all__ = [
     "GuardedEvaluation",
     "FreeEvaluator",
     "RegionEvaluator",
+    "TimeoutEvaluator",
     "evaluate_guarded",
     "smoothness_nrmse",
     "neighbour_step_size",

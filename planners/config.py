@@ -35,7 +35,11 @@ class RRTConfig:
         norm: 1 for the paper's metric sum_i w_i |q_i - q'_i| (seed section 3.1), 2 for the
             weighted Euclidean metric sqrt(sum_i w_i^2 (q_i - q'_i)^2), in which a step of dx
             is as long as a geodesic step of mRRT.
-        seed: seed of the planner's random stream: same seed, same tree and path.
+        seed: seed of the planner's random stream, 0 <= seed < 2**63: same seed, same tree
+            and path.
+        max_time_s: wall-time budget of one solve [s], checked once per iteration (status
+            ``time_limit``); None = no time budget. One evaluation is not interrupted: to bound
+            it, wrap the evaluator in :class:`planners.TimeoutEvaluator`.
     """
 
     step_size: float = 0.1
@@ -45,6 +49,7 @@ class RRTConfig:
     weights: tuple[float, ...] | None = None
     norm: int = 1
     seed: int = 0
+    max_time_s: float | None = None
 
     def __post_init__(self) -> None:
         _check_positive("step_size", self.step_size)
@@ -61,6 +66,10 @@ class RRTConfig:
         if self.norm not in (1, 2):
             raise InvalidConfigError(f"norm must be 1 or 2; got {self.norm!r}")
         _check_count("seed", self.seed, minimum=0)
+        if self.seed >= 2**63:
+            raise InvalidConfigError(f"seed must be an integer in [0, 2**63); got {self.seed!r}")
+        if self.max_time_s is not None:
+            _check_positive("max_time_s", self.max_time_s)
 
 
 @dataclass(frozen=True)
@@ -77,13 +86,36 @@ class ManifoldRRTConfig(RRTConfig):
         snake: snakes of GEODESIC_D, STEP and the goal test.
         manifold_tolerance: start and goal must lie within this distance of the learned
             manifold [configuration units]; None means the problem's goal tolerance.
+        backend: how the manifold is computed: "torch" (torchmanifold's modules, the
+            reference), "compiled" (``torchmanifold.compiled``; an error where unavailable) or
+            "auto" (compiled when the model is on the CPU in float64 and the compiled backend
+            is available, else torch).
+        sampling: where random points come from. "box" (seed Algorithm 2): uniform in the
+            problem's bounds. "manifold" (opt-in, departs from Algorithm 2): a random training
+            point of the model plus Gaussian tangent noise, projected; fewer projections fail,
+            but the samples follow the training data's density instead of the box's.
+        sampling_noise: standard deviation of the tangent noise of ``sampling="manifold"``
+            [configuration units]; None = the model's neighbour scale.
     """
 
     projection: ProjectionConfig = field(default_factory=lambda: ProjectionConfig(max_step=0.25))
     snake: SnakeConfig = field(default_factory=lambda: SnakeConfig(rtol=1e-4))
     manifold_tolerance: float | None = None
+    backend: str = "torch"
+    sampling: str = "box"
+    sampling_noise: float | None = None
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.manifold_tolerance is not None:
             _check_positive("manifold_tolerance", self.manifold_tolerance)
+        if self.backend not in BACKENDS:
+            raise InvalidConfigError(f"backend must be one of {BACKENDS}; got {self.backend!r}")
+        if self.sampling not in SAMPLINGS:
+            raise InvalidConfigError(f"sampling must be one of {SAMPLINGS}; got {self.sampling!r}")
+        if self.sampling_noise is not None:
+            _check_positive("sampling_noise", self.sampling_noise)
+
+
+BACKENDS = ("torch", "compiled", "auto")
+SAMPLINGS = ("box", "manifold")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -49,8 +50,14 @@ def evaluate_guarded(
 ) -> GuardedEvaluation:
     """Call an evaluator so that its faults never crash or mislead the planner.
 
-    An evaluator that raises, returns the wrong shape, or returns NaN has every sample of the
-    call counted invalid, with the fault as the reason.
+    An evaluator that raises, returns the wrong shape, returns NaN, or returns a ``valid``
+    that cannot be read (its conversion raises) has every sample of the call counted invalid,
+    with the fault as the reason. ``reasons`` that are missing, not iterable, or of the wrong
+    length are replaced by "ok"/"invalid"; each reason is reported as ``str``.
+
+    The planners pass the evaluator fresh copies, so an evaluator that writes into its inputs
+    cannot change the tree. The guard cannot interrupt an evaluation that never returns: bound
+    it with :class:`TimeoutEvaluator`, and the whole solve with ``max_time_s``.
 
     Args:
         evaluator: the evaluator.
@@ -59,36 +66,100 @@ def evaluate_guarded(
     """
     b = len(q_from)
     t0 = time.perf_counter()
+
+    def invalid(reason: str, dt: float) -> GuardedEvaluation:
+        return GuardedEvaluation(torch.zeros(b, dtype=torch.bool), [reason] * b, dt)
+
     try:
         res = evaluator.evaluate(q_from, q_to)
     except Exception as e:  # noqa: BLE001  (user code: its fault is the sample's verdict)
-        return GuardedEvaluation(
-            torch.zeros(b, dtype=torch.bool),
-            [f"evaluator raised {type(e).__name__}: {e}"] * b,
-            time.perf_counter() - t0,
-        )
+        return invalid(f"evaluator raised {type(e).__name__}: {e}", time.perf_counter() - t0)
     dt = time.perf_counter() - t0
-    raw = getattr(res, "valid", None)
     try:
+        raw = getattr(res, "valid", None)
         arr = np.asarray(raw.detach().cpu() if isinstance(raw, torch.Tensor) else raw, dtype=float)
     except (TypeError, ValueError):
         arr = None
+    except Exception as e:  # noqa: BLE001  (a valid that raises when read)
+        return invalid(f"evaluator's valid raised {type(e).__name__}: {e}", dt)
     if arr is None or arr.shape != (b,):
         shape = None if arr is None else arr.shape
-        return GuardedEvaluation(
-            torch.zeros(b, dtype=torch.bool),
-            [f"evaluator returned valid of shape {shape}, expected ({b},)"] * b,
-            dt,
-        )
+        return invalid(f"evaluator returned valid of shape {shape}, expected ({b},)", dt)
     nan = np.isnan(arr)
     valid = torch.as_tensor((arr != 0) & ~nan)
-    reasons = list(getattr(res, "reasons", None) or [])
+    try:
+        reasons = [str(r) for r in (getattr(res, "reasons", None) or [])]
+    except Exception:  # noqa: BLE001  (not iterable, or an element whose str raises)
+        reasons = []
     if len(reasons) != b:
         reasons = ["ok" if v else "invalid" for v in valid.tolist()]
     reasons = [
         "evaluator returned NaN" if n else r for r, n in zip(reasons, nan.tolist(), strict=True)
     ]
     return GuardedEvaluation(valid, reasons, dt)
+
+
+class TimeoutEvaluator:
+    """Bounds each evaluation of a wrapped evaluator to ``timeout_s`` of wall time.
+
+    Python cannot interrupt a call that never returns (a hung simulator step), so each call
+    runs in a daemon worker thread and the planner waits at most ``timeout_s`` for it. A call
+    that times out counts every sample of the batch invalid, with the reason "evaluator timed
+    out after ... s"; its thread is abandoned (it may still finish, or run on in the
+    background: a daemon thread never blocks the interpreter's exit) and later calls get a
+    new worker. Abandoned work still uses a core and may still touch the evaluator's state,
+    so give the wrapper an evaluator that a late call cannot harm, or, where that is not
+    possible (a shared MuJoCo data object), bound the evaluation inside the evaluator (for
+    MuJoCo: a step budget) or run it in a process that can be killed.
+
+    The thread hand-off costs tens of microseconds per call: negligible against a physics
+    rollout, large against an analytic check.
+
+    Args:
+        evaluator: the evaluator to bound.
+        timeout_s: wall-time limit of one call [s], > 0.
+    """
+
+    def __init__(self, evaluator: Evaluator, timeout_s: float) -> None:
+        if not callable(getattr(evaluator, "evaluate", None)):
+            raise InvalidConfigError(
+                "evaluator must have an evaluate(q_from, q_to) method; "
+                f"got {type(evaluator).__name__}"
+            )
+        if (
+            isinstance(timeout_s, bool)
+            or not isinstance(timeout_s, (int, float))
+            or not timeout_s > 0
+            or timeout_s == float("inf")
+        ):
+            raise InvalidConfigError(f"timeout_s must be a finite number > 0; got {timeout_s!r}")
+        self.evaluator = evaluator
+        self.timeout_s = float(timeout_s)
+        self.n_timeouts = 0
+
+    def evaluate(self, q_from: torch.Tensor, q_to: torch.Tensor) -> EvaluationResult:
+        box: dict = {}
+        done = threading.Event()
+
+        def run() -> None:
+            try:
+                box["result"] = self.evaluator.evaluate(q_from, q_to)
+            except BaseException as e:  # noqa: BLE001  (re-raised in the caller's thread)
+                box["error"] = e
+            finally:
+                done.set()
+
+        threading.Thread(target=run, name="planners-evaluate", daemon=True).start()
+        if not done.wait(self.timeout_s):
+            self.n_timeouts += 1
+            b = len(q_from)
+            return EvaluationResult(
+                torch.zeros(b, dtype=torch.bool),
+                [f"evaluator timed out after {self.timeout_s:g} s"] * b,
+            )
+        if "error" in box:
+            raise box["error"]
+        return box["result"]
 
 
 class FreeEvaluator:

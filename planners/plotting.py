@@ -6,6 +6,7 @@ from collections.abc import Callable, Sequence
 
 import torch
 
+from .goals import Goal
 from .result import PlanResult
 
 
@@ -14,7 +15,7 @@ def plot_tree(
     ax=None,
     dims: tuple[int, int] = (0, 1),
     coords: Callable[[torch.Tensor], torch.Tensor] | None = None,
-    goal: torch.Tensor | None = None,
+    goal: torch.Tensor | Goal | None = None,
     labels: Sequence[str] | None = None,
     color: str = "tab:blue",
     title: str | None = None,
@@ -27,7 +28,7 @@ def plot_tree(
         dims: the two coordinates shown when ``coords`` is None.
         coords: maps (N, D) configurations to (N, 2) plot coordinates, e.g. the manifold's own
             coordinates; overrides ``dims``.
-        goal: (D,) goal to mark.
+        goal: (D,) goal to mark, or a :class:`Goal` (its configuration, where it has one).
         labels: axis labels.
         color: colour of the tree.
         title: axes title.

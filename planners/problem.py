@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import torch
 
 from .exceptions import InvalidProblemError
+from .goals import ConfigurationGoal, Goal
 
 
 def _vector(name: str, v, dim: int | None = None) -> torch.Tensor:
@@ -23,33 +23,55 @@ def _vector(name: str, v, dim: int | None = None) -> torch.Tensor:
 
 @dataclass(frozen=True)
 class PlanningProblem:
-    """Plan from ``start`` to within ``tolerance`` of ``goal`` inside the box [lower, upper].
+    """Plan from ``start`` into a goal region inside the box [lower, upper].
+
+    The goal is a :class:`~planners.goals.Goal`; a (D,) configuration with a ``tolerance`` is
+    the shortcut for ``ConfigurationGoal(goal, tolerance)``, which is satisfied within
+    ``tolerance`` in the planner's space distance (cRRT: its weighted metric; mRRT: the
+    geodesic) [configuration units].
 
     Attributes:
         start: (D,) start configuration.
-        goal: (D,) goal configuration.
+        goal: the goal; after construction always a :class:`Goal`.
         lower: (D,) lower joint bounds.
         upper: (D,) upper joint bounds.
-        tolerance: goal tolerance, in the planner's metric (weighted metric for cRRT,
-            geodesic distance for mRRT) [configuration units].
+        tolerance: the goal's tolerance (taken from the goal when it is a :class:`Goal`).
         names: optional names of the D coordinates, used in error messages and plots.
     """
 
     start: torch.Tensor
-    goal: torch.Tensor
+    goal: Goal | torch.Tensor
     lower: torch.Tensor
     upper: torch.Tensor
-    tolerance: float
+    tolerance: float | None = None
     names: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         start = _vector("start", self.start)
         dim = start.shape[0]
-        goal = _vector("goal", self.goal, dim)
+        if isinstance(self.goal, Goal):
+            goal = self.goal
+            if self.tolerance is not None and self.tolerance != goal.tolerance:
+                raise InvalidProblemError(
+                    f"tolerance {self.tolerance!r} differs from the goal's {goal.tolerance!r}; "
+                    "give the tolerance to the goal only"
+                )
+        else:
+            q = _vector("goal", self.goal, dim)
+            tol = self.tolerance
+            if tol is None:
+                raise InvalidProblemError("a configuration goal needs a tolerance")
+            if isinstance(tol, bool) or not isinstance(tol, (int, float)):
+                raise InvalidProblemError(f"tolerance must be a finite number > 0; got {tol!r}")
+            goal = ConfigurationGoal(q, tol)
         lower = _vector("lower", self.lower, dim)
         upper = _vector("upper", self.upper, dim)
         for k, v in (("start", start), ("goal", goal), ("lower", lower), ("upper", upper)):
             object.__setattr__(self, k, v)
+        object.__setattr__(self, "tolerance", goal.tolerance)
+        gq = goal.configuration()
+        if gq is not None and gq.shape != (dim,):
+            raise InvalidProblemError(f"goal must have shape ({dim},); got {tuple(gq.shape)}")
         if self.names is not None and len(self.names) != dim:
             raise InvalidProblemError(f"names must have {dim} entries; got {len(self.names)}")
         bad = (lower >= upper).nonzero()
@@ -58,7 +80,17 @@ class PlanningProblem:
             raise InvalidProblemError(
                 f"lower[{i}]={lower[i].item():.6g} must be < upper[{i}]={upper[i].item():.6g}"
             )
-        for k, v in (("start", start), ("goal", goal)):
+        span = upper - lower
+        if not bool(torch.isfinite(span).all()):
+            i = int((~torch.isfinite(span)).nonzero()[0])
+            raise InvalidProblemError(
+                f"upper[{i}] - lower[{i}] overflows to {span[i].item()}: the box must have a "
+                "finite span (random samples are lower + u * span)"
+            )
+        ends = [("start", start)]
+        if gq is not None:
+            ends.append(("goal", torch.from_numpy(gq)))
+        for k, v in ends:
             out = ((v < lower) | (v > upper)).nonzero()
             if len(out):
                 i = int(out[0])
@@ -67,9 +99,12 @@ class PlanningProblem:
                     f"{k} is outside the bounds at {label}: {v[i].item():.6g} not in "
                     f"[{lower[i].item():.6g}, {upper[i].item():.6g}]"
                 )
-        tol = self.tolerance
-        if not isinstance(tol, (int, float)) or not math.isfinite(tol) or tol <= 0:
-            raise InvalidProblemError(f"tolerance must be a finite number > 0; got {tol!r}")
+
+    @property
+    def goal_configuration(self) -> torch.Tensor | None:
+        """(D,) the goal's configuration where it has one (a configuration goal), else None."""
+        gq = self.goal.configuration()
+        return None if gq is None else torch.from_numpy(gq)
 
     @property
     def dim(self) -> int:

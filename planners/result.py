@@ -15,6 +15,7 @@ class PlanStatus(str, Enum):
     SUCCESS = "success"
     ITERATION_LIMIT = "iteration_limit"
     SAMPLE_LIMIT = "sample_limit"
+    TIME_LIMIT = "time_limit"
 
 
 @dataclass

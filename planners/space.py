@@ -1,0 +1,281 @@
+"""Spaces a tree planner grows in: distance, nearest vertex and steering, and for mRRT projection.
+
+The contract follows OMPL's split (a state space with its metric and local planner, apart from
+the planner) and geoopt's ``Manifold`` (project, distance). Points are float64 NumPy arrays:
+(D,) points, (N, D) vertex sets, (T, D) paths. The planner loop works in NumPy, and a compiled
+backend takes the same arrays.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from .exceptions import InvalidConfigError
+
+
+@dataclass
+class Nearest:
+    """The nearest vertex of a query.
+
+    Attributes:
+        index: index of the nearest vertex in the vertex set.
+        distance: its distance to the query in the space's metric.
+        path: (T, D) the local path from the vertex to the query that :meth:`Space.steer`
+            walks along, or None for a straight segment.
+    """
+
+    index: int
+    distance: float
+    path: np.ndarray | None = None
+
+
+class Space(ABC):
+    """The geometry of a tree planner: a metric, its nearest-vertex search and steering."""
+
+    @abstractmethod
+    def distance(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Distance of two points (D,), (D,) in the space's metric."""
+
+    def lower_bound(self, a: np.ndarray, b: np.ndarray) -> float:
+        """A cheap lower bound of :meth:`distance` (by default the distance itself)."""
+        return self.distance(a, b)
+
+    @abstractmethod
+    def nearest(self, query: np.ndarray, nodes: np.ndarray) -> Nearest:
+        """The vertex of ``nodes`` (N, D) nearest to ``query`` (D,)."""
+
+    @abstractmethod
+    def steer(self, near: Nearest, nodes: np.ndarray, query: np.ndarray, dx: float) -> np.ndarray:
+        """The point (D,) one step of length dx from ``nodes[near.index]`` toward ``query``
+        (``query`` itself where it is closer than dx)."""
+
+    def target(self, q_rand: np.ndarray) -> np.ndarray | None:
+        """The point to grow toward from a random point; None discards the iteration."""
+        return q_rand
+
+
+class VectorSpace(Space):
+    r"""The box of cRRT with the metric :math:`\sum_i w_i |a_i - b_i|` (``norm=1``) or
+    :math:`\sqrt{\sum_i w_i^2 (a_i - b_i)^2}` (``norm=2``) and straight-line steering.
+
+    The nearest-vertex search screens all vertices in NumPy and settles the winner, and
+    every distance it returns, with the same torch reduction as before, so its results are
+    bit-identical to the all-torch search (NumPy's sum order differs from torch's in the
+    last bit, which a tree amplifies).
+
+    Args:
+        weights: (D,) positive weights w_i.
+        norm: 1 or 2.
+    """
+
+    def __init__(self, weights: np.ndarray, norm: int = 1) -> None:
+        if norm not in (1, 2):
+            raise InvalidConfigError(f"norm must be 1 or 2; got {norm!r}")
+        self.weights = np.asarray(weights, dtype=np.float64)
+        self._w = torch.from_numpy(self.weights)
+        self.norm = norm
+
+    def distances_torch(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        """The metric in torch: (N, D), (N, D) or (D,) -> (N,) or ()."""
+        diff = (a - b).abs() * self._w
+        return diff.sum(-1) if self.norm == 1 else diff.norm(dim=-1)
+
+    def distance(self, a, b):
+        return float(self.distances_torch(torch.from_numpy(a), torch.from_numpy(b)))
+
+    def nearest(self, query, nodes):
+        diff = np.abs(nodes - query)
+        diff *= self.weights
+        d = diff.sum(1) if self.norm == 1 else np.sqrt(np.einsum("ij,ij->i", diff, diff))
+        lo = float(d.min())
+        # every vertex whose torch distance can equal the least one: NumPy's and torch's sums
+        # of D positive terms differ by a few ulps, far below this margin
+        near = np.flatnonzero(d <= lo * (1 + 1e-12) + 1e-300)
+        if len(near) == 1:
+            i = int(near[0])
+            return Nearest(i, self.distance(nodes[i], query))
+        exact = self.distances_torch(torch.from_numpy(nodes[near]), torch.from_numpy(query))
+        k = int(exact.argmin())
+        return Nearest(int(near[k]), float(exact[k]))
+
+    def steer(self, near, nodes, query, dx):
+        if near.distance <= dx:
+            return query.copy()
+        q_near = nodes[near.index]
+        return q_near + (dx / near.distance) * (query - q_near)
+
+
+class ManifoldSpace(Space):
+    """A space on a learned manifold: random points are projected onto it, distances are
+    geodesic and steps walk along geodesics (mRRT).
+
+    The chord is a lower bound of the geodesic distance: :meth:`lower_bound` returns it.
+    """
+
+    @abstractmethod
+    def project(self, x: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The projection (D,) of a point onto the manifold and whether it converged."""
+
+    def target(self, q_rand):
+        point, ok = self.project(q_rand)
+        return point if ok else None
+
+    def lower_bound(self, a, b):
+        return float(np.linalg.norm(a - b))
+
+    def steer(self, near, nodes, query, dx):
+        return self.walk(near.path, dx)
+
+    @abstractmethod
+    def walk(self, path: np.ndarray, dx: float) -> np.ndarray:
+        """The point (D,) at arc length dx along a (T, D) path (its end if shorter)."""
+
+    @abstractmethod
+    def tangent_basis(self, x: np.ndarray) -> np.ndarray:
+        """(D, d) orthonormal tangent basis at a point (D,) near the manifold."""
+
+    @property
+    @abstractmethod
+    def anchors(self) -> np.ndarray:
+        """(N, D) the training points the manifold was learned from."""
+
+
+class TorchLSMLSpace(ManifoldSpace):
+    """An LSML manifold through torchmanifold's ``Projection``, ``Snake`` and ``walk``: the
+    reference implementation, for any device and dtype.
+
+    Args:
+        model: the learned manifold.
+        projection: projection settings (random points and snake chords).
+        snake: snake settings (GEODESIC_D, STEP and the goal distance).
+    """
+
+    def __init__(self, model, projection=None, snake=None) -> None:
+        from torchmanifold import Projection, Snake, walk
+
+        self.model = model
+        self._projection = Projection(model, projection)
+        self._snake = Snake(model, snake, projection)
+        self._walk = walk
+
+    def _t(self, x: np.ndarray) -> torch.Tensor:
+        m = self.model
+        return torch.from_numpy(x).to(device=m.theta.device, dtype=m.theta.dtype)
+
+    @staticmethod
+    def _np(x: torch.Tensor) -> np.ndarray:
+        return x.detach().to(device="cpu", dtype=torch.float64).numpy()
+
+    def project(self, x):
+        res = self._projection(self._t(x)[None])
+        return self._np(res.points[0]), bool(res.converged[0])
+
+    def projection_distance(self, x: np.ndarray) -> np.ndarray:
+        """Distances (N,) of points (N, D) from their projections onto the manifold."""
+        return self._np(self._projection(self._t(x)).distance)
+
+    def distance(self, a, b):
+        return float(self._snake.distance(self._t(a)[None], self._t(b)[None])[0])
+
+    def lower_bound(self, a, b):
+        # the torch reduction of the previous code: a different last bit moves the best vertex
+        return float((torch.from_numpy(a) - torch.from_numpy(b)).norm())
+
+    def nearest(self, query, nodes):
+        near = self._snake.nearest(self._t(query)[None], self._t(nodes))
+        return Nearest(int(near.index[0]), float(near.distance[0]), self._np(near.paths[0]))
+
+    def walk(self, path, dx):
+        return self._np(self._walk(self._t(path)[None], dx).points[0])
+
+    def tangent_basis(self, x):
+        return self._np(self.model.tangent_basis(self._t(x)[None])[0])
+
+    @property
+    def anchors(self):
+        return self._np(self.model.anchors)
+
+
+class CompiledLSMLSpace(ManifoldSpace):
+    """An LSML manifold through ``torchmanifold.compiled.CompiledManifold``: per-point compiled
+    kernels for the CPU in float64 (the hot loop of mRRT). The torch space stays the reference.
+
+    Args:
+        model: the learned manifold (CPU, float64).
+        projection: projection settings.
+        snake: snake settings.
+
+    Raises:
+        InvalidConfigError: torchmanifold has no compiled backend, or it is unavailable here.
+    """
+
+    def __init__(self, model, projection=None, snake=None) -> None:
+        from torchmanifold import ProjectionConfig, SnakeConfig
+
+        cm = compiled_manifold_class()
+        if cm is None or not cm.available():
+            raise InvalidConfigError(
+                "backend 'compiled' needs torchmanifold.compiled.CompiledManifold, which is not "
+                "available here; use backend='torch' or 'auto'"
+            )
+        self.model = model
+        self._cm = cm(model, projection or ProjectionConfig(), snake or SnakeConfig())
+
+    def project(self, x):
+        point, ok, _ = self._cm.project(np.ascontiguousarray(x, dtype=np.float64))
+        return np.asarray(point, dtype=np.float64), bool(ok)
+
+    def distance(self, a, b):
+        return float(self._cm.snake(a, b)[1])
+
+    def nearest(self, query, nodes):
+        i, length, path = self._cm.nearest(query, np.ascontiguousarray(nodes))
+        return Nearest(int(i), float(length), np.asarray(path, dtype=np.float64))
+
+    def walk(self, path, dx):
+        return np.asarray(self._cm.walk(path, dx), dtype=np.float64)
+
+    def tangent_basis(self, x):
+        t = torch.from_numpy(np.ascontiguousarray(x, dtype=np.float64))[None]
+        return self.model.tangent_basis(t)[0].numpy()
+
+    @property
+    def anchors(self):
+        return self.model.anchors.numpy()
+
+
+def compiled_manifold_class():
+    """``torchmanifold.compiled.CompiledManifold``, or None where torchmanifold has none."""
+    try:
+        from torchmanifold.compiled import CompiledManifold
+    except ImportError:
+        return None
+    return CompiledManifold
+
+
+def lsml_space(model, projection=None, snake=None, backend: str = "torch") -> ManifoldSpace:
+    """The manifold space of an LSML model for a backend.
+
+    Args:
+        model: the learned manifold.
+        projection: projection settings.
+        snake: snake settings.
+        backend: "torch" (reference), "compiled" (raises where unavailable), or "auto"
+            (compiled when the model is on the CPU in float64 and the compiled backend is
+            available, else torch).
+    """
+    if backend == "torch":
+        return TorchLSMLSpace(model, projection, snake)
+    if backend == "compiled":
+        return CompiledLSMLSpace(model, projection, snake)
+    if backend == "auto":
+        cm = compiled_manifold_class()
+        cpu64 = model.theta.device.type == "cpu" and model.theta.dtype == torch.float64
+        if cpu64 and cm is not None and cm.available():
+            return CompiledLSMLSpace(model, projection, snake)
+        return TorchLSMLSpace(model, projection, snake)
+    raise InvalidConfigError(f"backend must be 'torch', 'compiled' or 'auto'; got {backend!r}")
