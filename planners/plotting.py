@@ -52,6 +52,9 @@ def plot_tree(
     p = to2(result.path).detach().cpu().numpy()
     ax.plot(p[:, 0], p[:, 1], "-", color="tab:red", lw=2, label=f"path ({len(p)})")
     ax.plot(*p[0], "o", color="tab:green", ms=8, label="start")
+    if isinstance(goal, Goal):  # a goal region without one configuration is not marked
+        gq = goal.configuration()
+        goal = None if gq is None else torch.from_numpy(gq)
     if goal is not None:
         g = to2(goal[None]).detach().cpu().numpy()[0]
         ax.plot(*g, "*", color="gold", mec="k", ms=14, label="goal")
