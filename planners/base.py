@@ -136,8 +136,10 @@ class TreePlanner:
                 n_invalid += 1
                 reasons["outside bounds"] += 1
                 continue
-            ev = evaluate_guarded(
-                self.evaluator, torch.tensor(q_near[None]), torch.tensor(q_new[None])
+            ev = evaluate_guarded(  # copies: the evaluator cannot write into the tree
+                self.evaluator,
+                torch.from_numpy(q_near[None].copy()),
+                torch.from_numpy(q_new[None].copy()),
             )
             eval_time += ev.seconds
             if not bool(ev.valid[0]):
@@ -151,12 +153,14 @@ class TreePlanner:
             parents.append(near.index)
             n += 1
             qg = q_new.copy()  # the goal's own copy
-            lb = goal.lower_bound(qg, space)
-            if lb < best_lb:
-                best, best_lb = n - 1, lb
-            if lb <= tol and goal.distance(qg, space) <= tol and goal.accept(qg):
-                best = n - 1
-                status = PlanStatus.SUCCESS
+            # the bound itself only where its estimate may beat the best or meet the tolerance
+            if goal.screen(qg, space) <= max(best_lb, tol) * (1 + SCREEN_RTOL):
+                lb = goal.lower_bound(qg, space)
+                if lb < best_lb:
+                    best, best_lb = n - 1, lb
+                if lb <= tol and goal.distance(qg, space) <= tol and goal.accept(qg):
+                    best = n - 1
+                    status = PlanStatus.SUCCESS
         path_idx = [best]
         while parents[path_idx[-1]] >= 0:
             path_idx.append(parents[path_idx[-1]])
@@ -185,6 +189,9 @@ class TreePlanner:
             planner=self.name,
         )
 
+
+SCREEN_RTOL = 1e-9
+"""Slack of the goal screen: far above the 1e-12 a screen may differ from the bound."""
 
 DEGENERATE_RTOL = 1e-9
 """A step shorter than this fraction of the step size (largest coordinate change) adds no

@@ -58,6 +58,13 @@ class Goal(ABC):
         keeps the vertex of least bound as the end of an unsuccessful path."""
         return self.distance(q, space)
 
+    def screen(self, q: np.ndarray, space: Space) -> float:
+        """An estimate of :meth:`lower_bound` within a relative 1e-12 of it (default: the
+        bound itself). The planner computes the bound only where the estimate says that it
+        could beat the best vertex or meet the tolerance, so a cheap estimate saves time
+        without changing any result."""
+        return self.lower_bound(q, space)
+
     def accept(self, q: np.ndarray) -> bool:
         """Extra acceptance beyond the distance (default: always)."""
         return True
@@ -112,6 +119,9 @@ class ConfigurationGoal(Goal):
 
     def lower_bound(self, q, space):
         return space.lower_bound(q, self.q)
+
+    def screen(self, q, space):
+        return space.screen(q, self.q)
 
     def accept(self, q):
         return True if self._accept is None else bool(self._accept(q.copy()))

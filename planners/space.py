@@ -44,6 +44,12 @@ class Space(ABC):
         """A cheap lower bound of :meth:`distance` (by default the distance itself)."""
         return self.distance(a, b)
 
+    def screen(self, a: np.ndarray, b: np.ndarray) -> float:
+        """An estimate of :meth:`lower_bound` within a relative 1e-12 of it, cheaper or equal
+        (by default the bound itself). The planner computes the bound itself only where the
+        estimate could matter."""
+        return self.lower_bound(a, b)
+
     @abstractmethod
     def nearest(self, query: np.ndarray, nodes: np.ndarray) -> Nearest:
         """The vertex of ``nodes`` (N, D) nearest to ``query`` (D,)."""
@@ -62,10 +68,14 @@ class VectorSpace(Space):
     r"""The box of cRRT with the metric :math:`\sum_i w_i |a_i - b_i|` (``norm=1``) or
     :math:`\sqrt{\sum_i w_i^2 (a_i - b_i)^2}` (``norm=2``) and straight-line steering.
 
-    The nearest-vertex search screens all vertices in NumPy and settles the winner, and
-    every distance it returns, with the same torch reduction as before, so its results are
-    bit-identical to the all-torch search (NumPy's sum order differs from torch's in the
-    last bit, which a tree amplifies).
+    Every distance it returns is computed by the same torch reduction as the all-torch cRRT
+    before it, so trees are bit-identical to it (NumPy's summation order differs from torch's
+    in the last bit, and a tree amplifies that). The nearest-vertex search screens all
+    vertices in NumPy first (for ``norm=2`` by one matrix-vector product with cached squared
+    vertex norms) and settles only the few within rounding of the least in torch.
+
+    The cache of squared norms assumes what the planner loop does: a vertex set grows by
+    appending rows to one buffer and never changes a row. Another array is screened afresh.
 
     Args:
         weights: (D,) positive weights w_i.
@@ -77,24 +87,48 @@ class VectorSpace(Space):
             raise InvalidConfigError(f"norm must be 1 or 2; got {norm!r}")
         self.weights = np.asarray(weights, dtype=np.float64)
         self._w = torch.from_numpy(self.weights)
+        self._w2 = self.weights * self.weights
         self.norm = norm
+        self._buf: np.ndarray | None = None  # the buffer whose rows' squared norms are cached
+        self._sq = np.empty(0)
 
     def distances_torch(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         """The metric in torch: (N, D), (N, D) or (D,) -> (N,) or ()."""
         diff = (a - b).abs() * self._w
-        return diff.sum(-1) if self.norm == 1 else diff.norm(dim=-1)
+        return diff.sum(-1) if self.norm == 1 else torch.linalg.vector_norm(diff, 2, -1)
 
     def distance(self, a, b):
         return float(self.distances_torch(torch.from_numpy(a), torch.from_numpy(b)))
 
+    def screen(self, a: np.ndarray, b: np.ndarray) -> float:
+        """:meth:`distance` in NumPy: equal to it within a relative 1e-13 (not bit-equal)."""
+        diff = np.abs(a - b) * self.weights
+        return float(diff.sum()) if self.norm == 1 else float(np.sqrt(diff @ diff))
+
+    def _squared_norms(self, nodes: np.ndarray) -> np.ndarray:
+        base = nodes.base if nodes.base is not None else nodes
+        n = len(nodes)
+        if base is not self._buf or len(self._sq) > n or not nodes.flags.c_contiguous:
+            self._buf, self._sq = base, np.empty(0)
+        k = len(self._sq)
+        if k < n:
+            new = nodes[k:]
+            self._sq = np.concatenate([self._sq, (new * new) @ self._w2])
+        return self._sq[:n]
+
     def nearest(self, query, nodes):
-        diff = np.abs(nodes - query)
-        diff *= self.weights
-        d = diff.sum(1) if self.norm == 1 else np.sqrt(np.einsum("ij,ij->i", diff, diff))
-        lo = float(d.min())
-        # every vertex whose torch distance can equal the least one: NumPy's and torch's sums
-        # of D positive terms differ by a few ulps, far below this margin
-        near = np.flatnonzero(d <= lo * (1 + 1e-12) + 1e-300)
+        if self.norm == 2:
+            # |x - q|_w^2 = |x|_w^2 - 2 x.(w^2 q) + |q|_w^2, exact up to cancellation
+            sq = self._squared_norms(nodes)
+            wq = self._w2 * query
+            d = sq - 2.0 * (nodes @ wq)
+            lo = float(d.min())
+            margin = 1e-9 * (float(sq.max()) + float(query @ wq)) + 1e-300
+        else:
+            d = np.abs(nodes - query) @ self.weights
+            lo = float(d.min())
+            margin = 1e-12 * lo + 1e-300
+        near = np.flatnonzero(d <= lo + margin)  # every vertex that may be the least in torch
         if len(near) == 1:
             i = int(near[0])
             return Nearest(i, self.distance(nodes[i], query))
@@ -183,7 +217,7 @@ class TorchLSMLSpace(ManifoldSpace):
 
     def lower_bound(self, a, b):
         # the torch reduction of the previous code: a different last bit moves the best vertex
-        return float((torch.from_numpy(a) - torch.from_numpy(b)).norm())
+        return float(torch.linalg.vector_norm(torch.from_numpy(a) - torch.from_numpy(b)))
 
     def nearest(self, query, nodes):
         near = self._snake.nearest(self._t(query)[None], self._t(nodes))
