@@ -64,7 +64,7 @@ def evaluate_guarded(
         q_from: (B, D) start configurations.
         q_to: (B, D) end configurations.
     """
-    b = len(q_from)
+    b = q_from.shape[0]
     t0 = time.perf_counter()
 
     def invalid(reason: str, dt: float) -> GuardedEvaluation:

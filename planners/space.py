@@ -90,7 +90,8 @@ class VectorSpace(Space):
         self._w2 = self.weights * self.weights
         self.norm = norm
         self._buf: np.ndarray | None = None  # the buffer whose rows' squared norms are cached
-        self._sq = np.empty(0)
+        self._sq = np.empty(256)
+        self._n = 0  # rows of _buf whose squared norms are in _sq
 
     def distances_torch(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         """The metric in torch: (N, D), (N, D) or (D,) -> (N,) or ()."""
@@ -108,12 +109,15 @@ class VectorSpace(Space):
     def _squared_norms(self, nodes: np.ndarray) -> np.ndarray:
         base = nodes.base if nodes.base is not None else nodes
         n = len(nodes)
-        if base is not self._buf or len(self._sq) > n or not nodes.flags.c_contiguous:
-            self._buf, self._sq = base, np.empty(0)
-        k = len(self._sq)
+        if base is not self._buf or self._n > n or not nodes.flags.c_contiguous:
+            self._buf, self._n = base, 0
+        if len(self._sq) < n:
+            self._sq = np.concatenate([self._sq[: self._n], np.empty(max(n, 2 * len(self._sq)))])
+        k = self._n
         if k < n:
             new = nodes[k:]
-            self._sq = np.concatenate([self._sq, (new * new) @ self._w2])
+            self._sq[k:n] = (new * new) @ self._w2
+            self._n = n
         return self._sq[:n]
 
     def nearest(self, query, nodes):
