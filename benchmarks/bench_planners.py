@@ -2,8 +2,14 @@
 
 Same seed, same tree: a run of n iterations is a prefix of a longer run, so the cost per
 iteration around tree size n is (time(n + 50) - time(n - 50)) / 100. The goal tolerance is set
-so small, and the goal bias 0, that no run stops early. If the robots package is importable, one 0.25 s MuJoCo
-expansion of the humanoid is timed in the same run for the comparison the issue asks for.
+so small, and the goal bias 0, that no run stops early. If the robots package is importable,
+one 0.25 s MuJoCo expansion of the humanoid is timed in the same run for the comparison the
+issue asks for.
+
+cRRT's loop overhead on the kick problem (issue 12, item 3): the box of the kick task's
+demonstrations (widened as the experiment widens it), dx = 0.0617, the experiment's norm 2, a
+trivial evaluator and 3,000 iterations; overhead = (wall time - evaluator time) / iterations,
+the median of 5 seeds, printed against the 0.25 ms target.
 
     .venv/bin/python benchmarks/bench_planners.py
 """
@@ -12,6 +18,7 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import torch
 
 from planners import RRT, FreeEvaluator, ManifoldRRT, ManifoldRRTConfig, PlanningProblem, RRTConfig
@@ -57,6 +64,38 @@ def mujoco_expansion_times() -> dict[str, float] | None:
     return out
 
 
+CRRT_TARGET_MS = 0.25
+
+
+def kick_box() -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, str]:
+    """Start, goal and box of the kick task (a 10-D box of its size if robots is missing)."""
+    try:
+        from robots.demonstrations import load as load_demos
+    except ImportError:
+        hi = torch.full((10,), 0.8, dtype=torch.float64)
+        return -0.5 * hi, 0.5 * hi, -hi, hi, "a 10-D box of kick's size"
+    d = load_demos("kick")
+    q = torch.tensor(np.concatenate(d.trajectories))
+    lo, hi = q.min(0).values, q.max(0).values
+    pad = torch.clamp(0.1 * (hi - lo), min=0.05)  # the experiment's bound_margin and floor
+    start, goal = torch.tensor(d.start), torch.tensor(d.goal)
+    return start, goal, lo - pad, hi + pad, "the kick task's box"
+
+
+def crrt_overhead(n_iterations: int = 3000, seeds=range(5)) -> tuple[float, str]:
+    """Median cRRT overhead per iteration [s] on the kick problem with a trivial evaluator."""
+    start, goal, lower, upper, label = kick_box()
+    problem = PlanningProblem(start, goal, lower, upper, 1e-9)
+    out = []
+    for seed in seeds:
+        cfg = RRTConfig(
+            step_size=0.0617, goal_bias=0.0, max_iterations=n_iterations, norm=2, seed=seed
+        )
+        m = RRT(problem, FreeEvaluator(), cfg).solve().metrics
+        out.append((m.wall_time_s - m.evaluator_time_s) / m.iterations)
+    return float(np.median(out)), label
+
+
 def main() -> None:
     torch.manual_seed(0)
     ds = Sphere(10, seed=0)
@@ -89,6 +128,12 @@ def main() -> None:
         c, m = per_iteration(crrt, size), per_iteration(mrrt, size)
         figures[size] = m
         print(f"| {size} | {c * 1e3:.3f} | {m * 1e3:.2f} | {m / c:.0f} |")
+    oh, label = crrt_overhead()
+    verdict = "meets" if oh * 1e3 <= CRRT_TARGET_MS else "misses"
+    print(
+        f"cRRT loop overhead on {label}, trivial evaluator, 3,000 iterations, norm 2: "
+        f"{oh * 1e3:.3f} ms/iteration; target <= {CRRT_TARGET_MS} ms: {verdict} it"
+    )
     times = mujoco_expansion_times()
     if times is None:
         print("robots not importable: no MuJoCo expansion timed")
