@@ -260,6 +260,11 @@ class CompiledLSMLSpace(ManifoldSpace):
                 "backend 'compiled' needs torchmanifold.compiled.CompiledManifold, which is not "
                 "available here; use backend='torch' or 'auto'"
             )
+        if not _cpu_float64(model):
+            raise InvalidConfigError(
+                "backend 'compiled' needs a model on the CPU in float64; got "
+                f"{model.theta.device.type} {model.theta.dtype}; use backend='torch' or 'auto'"
+            )
         self.model = model
         self._cm = cm(model, projection or ProjectionConfig(), snake or SnakeConfig())
 
@@ -284,6 +289,10 @@ class CompiledLSMLSpace(ManifoldSpace):
     @property
     def anchors(self):
         return self.model.anchors.numpy()
+
+
+def _cpu_float64(model) -> bool:
+    return model.theta.device.type == "cpu" and model.theta.dtype == torch.float64
 
 
 def compiled_manifold_class():
@@ -312,8 +321,7 @@ def lsml_space(model, projection=None, snake=None, backend: str = "torch") -> Ma
         return CompiledLSMLSpace(model, projection, snake)
     if backend == "auto":
         cm = compiled_manifold_class()
-        cpu64 = model.theta.device.type == "cpu" and model.theta.dtype == torch.float64
-        if cpu64 and cm is not None and cm.available():
+        if _cpu_float64(model) and cm is not None and cm.available():
             return CompiledLSMLSpace(model, projection, snake)
         return TorchLSMLSpace(model, projection, snake)
     raise InvalidConfigError(f"backend must be 'torch', 'compiled' or 'auto'; got {backend!r}")

@@ -1,5 +1,6 @@
 """The goal, space and random-stream contracts: shortcuts, goal regions, backends, replay."""
 
+import copy
 import sys
 import types
 
@@ -274,6 +275,14 @@ def test_auto_falls_back_to_torch(problem, model, monkeypatch, fake_compiled):
     assert isinstance(ManifoldRRT(problem, FreeEvaluator(), model, cfg).space, TorchLSMLSpace)
     with pytest.raises(InvalidConfigError, match="backend 'compiled' needs"):
         ManifoldRRT(problem, FreeEvaluator(), model, ManifoldRRTConfig(backend="compiled"))
+
+
+def test_compiled_needs_a_cpu_float64_model(problem, model, fake_compiled):
+    m32 = copy.deepcopy(model).float()
+    with pytest.raises(InvalidConfigError, match="needs a model on the CPU in float64"):
+        ManifoldRRT(problem, FreeEvaluator(), m32, ManifoldRRTConfig(backend="compiled"))
+    cfg = ManifoldRRTConfig(backend="auto", manifold_tolerance=0.05)
+    assert isinstance(ManifoldRRT(problem, FreeEvaluator(), m32, cfg).space, TorchLSMLSpace)
 
 
 def test_auto_without_a_compiled_module_is_torch(problem, model, monkeypatch):
