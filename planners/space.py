@@ -133,6 +133,8 @@ class VectorSpace(Space):
             lo = float(d.min())
             margin = 1e-12 * lo + 1e-300
         near = np.flatnonzero(d <= lo + margin)  # every vertex that may be the least in torch
+        if len(near) == 0:  # the screen overflowed (coordinates near 1e154): settle all in torch
+            near = np.arange(len(nodes))
         if len(near) == 1:
             i = int(near[0])
             return Nearest(i, self.distance(nodes[i], query))

@@ -338,3 +338,11 @@ def test_manifold_sampling_reaches_goal_with_few_projection_failures(
     assert res.success, res.metrics
     assert res.metrics.n_projection_failures <= 2
     assert float(sphere.distance(res.path).max()) < 0.01
+
+
+def test_vector_space_nearest_survives_overflowing_screens():
+    space = VectorSpace(np.ones(2), 2)
+    nodes = np.array([[1e200, 0.0], [0.0, 0.0], [3e200, 1.0]])
+    near = space.nearest(np.array([2e200, 0.0]), nodes)
+    ref = space.distances_torch(torch.from_numpy(nodes), torch.tensor([2e200, 0.0]))
+    assert near.index == int(ref.argmin())
