@@ -6,6 +6,7 @@ from collections.abc import Callable, Sequence
 
 import torch
 
+from .goals import Goal
 from .result import PlanResult
 
 
@@ -14,7 +15,7 @@ def plot_tree(
     ax=None,
     dims: tuple[int, int] = (0, 1),
     coords: Callable[[torch.Tensor], torch.Tensor] | None = None,
-    goal: torch.Tensor | None = None,
+    goal: torch.Tensor | Goal | None = None,
     labels: Sequence[str] | None = None,
     color: str = "tab:blue",
     title: str | None = None,
@@ -27,7 +28,7 @@ def plot_tree(
         dims: the two coordinates shown when ``coords`` is None.
         coords: maps (N, D) configurations to (N, 2) plot coordinates, e.g. the manifold's own
             coordinates; overrides ``dims``.
-        goal: (D,) goal to mark.
+        goal: (D,) goal to mark, or a :class:`Goal` (its configuration, where it has one).
         labels: axis labels.
         color: colour of the tree.
         title: axes title.
@@ -51,6 +52,9 @@ def plot_tree(
     p = to2(result.path).detach().cpu().numpy()
     ax.plot(p[:, 0], p[:, 1], "-", color="tab:red", lw=2, label=f"path ({len(p)})")
     ax.plot(*p[0], "o", color="tab:green", ms=8, label="start")
+    if isinstance(goal, Goal):  # a goal region without one configuration is not marked
+        gq = goal.configuration()
+        goal = None if gq is None else torch.from_numpy(gq)
     if goal is not None:
         g = to2(goal[None]).detach().cpu().numpy()[0]
         ax.plot(*g, "*", color="gold", mec="k", ms=14, label="goal")
