@@ -65,6 +65,7 @@ class Backend:
     """The interface the runner drives (one job per worker at a time)."""
 
     workers: int
+    interruptible = True  # may a signal handler raise inside wait()?
 
     def start(self, factory: WorkerFactory, context: Any) -> None:
         raise NotImplementedError
@@ -78,7 +79,8 @@ class Backend:
         raise NotImplementedError
 
     def wait(self) -> list[Event]:
-        """Block until at least one submitted job has an event; return the events."""
+        """Block until a submitted job has an event, and return the events; a backend that is not
+        ``interruptible`` returns ``[]`` every fraction of a second, so that signals are seen."""
         raise NotImplementedError
 
     def close(self, force: bool = False) -> None:
@@ -352,6 +354,8 @@ class RayBackend(Backend):
     A dead actor is replaced by a fresh one (which runs ``setup`` again).
     """
 
+    interruptible = False  # an exception raised inside Ray's C++ wait becomes a SystemError
+
     def __init__(self, workers: int, address: str | None):
         self.workers = workers
         self.address = address
@@ -363,6 +367,11 @@ class RayBackend(Backend):
 
     def start(self, factory, context):
         ray = self._ray
+        if getattr(factory, "__module__", None) == "__main__":
+            raise RunnerError(
+                f"the worker factory {getattr(factory, '__qualname__', factory)!r} is defined in "
+                "__main__, which Ray actors cannot import: move it to an importable module"
+            )
         t0 = time.perf_counter()
         if not ray.is_initialized():
             kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": True}
@@ -402,10 +411,7 @@ class RayBackend(Backend):
 
     def wait(self):
         ray = self._ray
-        while True:  # short waits, so that SIGINT/SIGTERM handlers run promptly
-            ready, _ = ray.wait(list(self._inflight), num_returns=1, timeout=0.2)
-            if ready:
-                break
+        ready, _ = ray.wait(list(self._inflight), num_returns=1, timeout=0.2)
         events = []
         for ref in ready:
             i, job, t0 = self._inflight.pop(ref)

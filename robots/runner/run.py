@@ -25,24 +25,37 @@ class _Interrupt(BaseException):
 
 class _Signals:
     """SIGINT/SIGTERM become an :class:`_Interrupt` raised in the main thread, except inside
-    :meth:`critical` (a record being written), where it is raised when the section ends."""
+    :meth:`critical` (a record being written), where it is raised when the section ends, and
+    while ``defer`` is set (a backend whose waits must not be interrupted by an exception, Ray),
+    where the run loop raises it between waits (:meth:`check`)."""
 
     def __init__(self):
         self.signum: int | None = None
+        self.defer = False
         self._critical = False
         self._old: dict[int, Any] = {}
 
     def _handler(self, signum, frame):
         if self.signum is None:
             self.signum = signum
-        if not self._critical:
+        if not (self._critical or self.defer):
             raise _Interrupt(signum)
+
+    def check(self) -> None:
+        if self.signum is not None:
+            raise _Interrupt(self.signum)
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
             for s in (signal.SIGINT, signal.SIGTERM):
                 self._old[s] = signal.signal(s, self._handler)
         return self
+
+    def reinstall(self) -> None:
+        """Take the signals back from a library that set its own handlers (``ray.init`` installs
+        a C-level SIGTERM handler that aborts the process)."""
+        for s in self._old:
+            signal.signal(s, self._handler)
 
     def __exit__(self, *exc):
         for s, old in self._old.items():
@@ -55,8 +68,7 @@ class _Signals:
             yield
         finally:
             self._critical = False
-        if self.signum is not None:
-            raise _Interrupt(self.signum)
+        self.check()
 
 
 def _progress(config: RunnerConfig, total: int, initial: int):
@@ -133,6 +145,8 @@ def run_jobs(
             if todo:
                 backend = make_backend(config)
                 backend.start(worker_factory, context)
+                sig.reinstall()
+                sig.defer = not backend.interruptible
                 pending: deque[tuple[Job, int]] = deque((j, 1) for j in todo)
                 attempts: dict[str, int] = {}
                 inflight = 0
@@ -142,7 +156,9 @@ def run_jobs(
                         attempts[job.id] = attempt
                         backend.submit(job)
                         inflight += 1
-                    for ev in backend.wait():
+                    events = backend.wait()
+                    sig.check()
+                    for ev in events:
                         inflight -= 1
                         job, attempt = by_id[ev.job_id], attempts[ev.job_id]
                         if ev.kind == "died" and attempt <= config.retries:

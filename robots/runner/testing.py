@@ -79,8 +79,11 @@ def main(argv: list[str] | None = None) -> int:
         backend=args.backend, workers=args.workers, records_path=args.records,
         resume=args.resume, progress=False, isolate=args.isolate,
     )  # fmt: skip
+    # by its module's name, not as __main__.SeededWorker, so that Ray actors can import it
+    from robots.runner.testing import SeededWorker as worker
+
     try:
-        summary = run_jobs(toy_jobs(args.jobs, args.sleep), SeededWorker, cfg)
+        summary = run_jobs(toy_jobs(args.jobs, args.sleep), worker, cfg)
     except RunInterrupted as e:
         print(e, file=sys.stderr)
         return e.exit_code

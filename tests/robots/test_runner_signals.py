@@ -30,11 +30,21 @@ def _n_records(path: Path) -> int:
     return max(0, path.read_bytes().count(b"\n") - 1)
 
 
-@pytest.mark.parametrize("how", ["sigterm-parent", "sigint-group"])
-def test_a_signal_leaves_no_orphans_and_a_resumable_file(tmp_path, how):
+@pytest.mark.parametrize(
+    "how, backend",
+    [
+        ("sigterm-parent", "local"),
+        ("sigint-group", "local"),
+        pytest.param("sigterm-parent", "ray", marks=pytest.mark.slow),  # about 30 s
+    ],
+)
+def test_a_signal_leaves_no_orphans_and_a_resumable_file(tmp_path, how, backend):
+    if backend == "ray":
+        pytest.importorskip("ray")
     records = tmp_path / "records.jsonl"
     cmd = [sys.executable, "-m", "robots.runner.testing", "--records", str(records),
-           "--jobs", str(N_JOBS), "--sleep", str(SLEEP), "--workers", "2"]  # fmt: skip
+           "--jobs", str(N_JOBS), "--sleep", str(SLEEP), "--workers", "2",
+           "--backend", backend]  # fmt: skip
     proc = subprocess.Popen(
         cmd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
     )
@@ -46,8 +56,11 @@ def test_a_signal_leaves_no_orphans_and_a_resumable_file(tmp_path, how):
         assert proc.poll() is None, proc.communicate()
         children = psutil.Process(proc.pid).children(recursive=True)
         names = [" ".join(c.cmdline()) for c in children]
-        assert len(children) >= 3, names  # two pool workers and the resource tracker
-        assert any("resource_tracker" in n for n in names), names
+        if backend == "local":
+            assert len(children) >= 3, names  # two pool workers and the resource tracker
+            assert any("resource_tracker" in n for n in names), names
+        else:
+            assert any("raylet" in n for n in names), names
         if how == "sigterm-parent":
             os.kill(proc.pid, signal.SIGTERM)
             expected = 128 + signal.SIGTERM
