@@ -4,6 +4,24 @@ Nothing here knows of tasks or planners. An experiment builds a list of :class:`
 JSON params), a :class:`Worker` that loads what jobs share once per process and turns one job into
 a JSON record, and calls :func:`run_jobs`. :class:`ResultSet` then writes its output files as one
 set, swapped in at the end.
+
+Example (a worker class at module level of an importable module)::
+
+    class TrialWorker(Worker):
+        def setup(self, context):              # once per process / Ray actor
+            self.robot = robots.load()
+        def run(self, job):                    # one JSON record per job
+            return {"success": ..., "samples": ..., "plan_time_s": ...}
+
+    out = ResultSet(args.out)                  # checks the folder before any work
+    jobs = [Job(f"{t}/{p}/{i:03d}", {"task": t, "planner": p, "seed": i}) for ...]
+    cfg = RunnerConfig(backend=args.backend, workers=args.workers, address=args.address,
+                       records_path=out.records_path, resume=args.resume)
+    summary = run_jobs(jobs, TrialWorker, cfg, context={"cache": str(cache)})
+    out.write_text("trials.csv", table(summary.records))
+    out.commit(report_text)                    # the report last, then the swap
+
+:class:`RunInterrupted` (SIGINT/SIGTERM) carries what finished and an ``exit_code``.
 """
 
 from .backends import import_ray

@@ -16,6 +16,7 @@ import signal
 import sys
 import time
 import traceback
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from multiprocessing.connection import wait as mp_wait
@@ -132,8 +133,11 @@ class InProcessBackend(Backend):
 
     def close(self, force=False):
         try:
-            if self._worker is not None and not force:
+            if self._worker is not None:  # this process's resources: release them even on force
                 self._worker.close()
+        except Exception:
+            if not force:
+                raise
         finally:
             self._worker = None
             random.setstate(self._saved.get("random", random.getstate()))
@@ -237,7 +241,11 @@ class LocalPoolBackend(Backend):
         return sum(s.job is None for s in self._slots)
 
     def submit(self, job):
-        slot = next(s for s in self._slots if s.job is None)
+        i, slot = next((i, s) for i, s in enumerate(self._slots) if s.job is None)
+        if not slot.proc.is_alive():  # died while idle: replace it before giving it a job
+            slot.proc.join()
+            slot.conn.close()
+            slot = self._slots[i] = self._spawn()
         slot.job, slot.t0 = job, time.perf_counter()
         try:
             slot.conn.send(job.to_json())
@@ -392,6 +400,13 @@ class RayBackend(Backend):
             raise RunnerError(
                 f"the worker factory and context must be picklable for Ray: {e}"
             ) from None
+        cpus = ray.cluster_resources().get("CPU", 0)
+        if cpus < self.workers:
+            warnings.warn(
+                f"the Ray cluster has {cpus:g} CPUs for {self.workers} one-CPU actors: "
+                "the extra actors wait for CPUs",
+                stacklevel=4,
+            )
         self._remote_cls = ray.remote(num_cpus=1, max_restarts=0)(_RayWorkerActor)
         self._actors = [self._new_actor() for _ in range(self.workers)]
         self._busy = [False] * self.workers

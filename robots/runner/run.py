@@ -125,6 +125,7 @@ def run_jobs(
     interrupted: int | None = None
     bar = _progress(config, len(jobs), len(done))
     n_failed = 0
+    bar.set_postfix(failed=n_failed, refresh=False)
 
     def summary() -> RunSummary:
         return RunSummary(
@@ -179,13 +180,13 @@ def run_jobs(
                             if store is not None:
                                 store.append(rec)
                             done[job.id] = rec
+                            bar.set_postfix(failed=n_failed, refresh=False)
                             bar.update(1)
-                            if n_failed:
-                                bar.set_postfix(failed=n_failed, refresh=False)
             clean = True
         except _Interrupt as e:
             interrupted = e.signum
         finally:
+            sig.defer = True  # a second Ctrl-C must not cut the clean-up short
             try:
                 if backend is not None:
                     backend.close(force=not clean)

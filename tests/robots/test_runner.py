@@ -182,3 +182,10 @@ def test_a_dead_worker_is_retried_once_then_reported_failed(tmp_path):
     assert all(recs[j.id].ok and recs[j.id].attempts == 1 for j in toy_jobs(3))
     _, from_file, _ = read_records(summary.records_path)
     assert {r.job_id: r.status for r in from_file}["dies"] == "failed"
+
+
+def test_the_progress_bar_shows_jobs_done_and_failures(capsys):
+    jobs = [*toy_jobs(2), Job("bad", {"raise": True})]
+    run_jobs(jobs, SeededWorker, RunnerConfig(progress=True))
+    err = capsys.readouterr().err
+    assert "3/3" in err and "failed=1" in err, err
