@@ -37,6 +37,29 @@ def _open_append(path: Path) -> int:
         raise RunnerError(f"cannot open the records file {path} for appending: {e}") from None
 
 
+def _lock(path: Path) -> int:
+    """Lock ``.<name>.lock`` beside the records file, so that two runs never share it."""
+    import fcntl
+
+    if path.parent.is_symlink():
+        raise RunnerError(f"the records folder {path.parent} is a symlink; refusing to follow it")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(
+            path.with_name(f".{path.name}.lock"),
+            os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0),
+            0o666,
+        )
+    except OSError as e:
+        raise RunnerError(f"cannot create the lock beside the records file {path}: {e}") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise RunnerError(f"records file {path} is in use by another run") from None
+    return fd
+
+
 def _header(sweep: str, n_jobs: int) -> dict:
     return {
         "type": "header", "format": FORMAT, "version": VERSION, "sweep": sweep, "n_jobs": n_jobs
@@ -108,6 +131,7 @@ class RecordsFile:
     def __init__(self, path: Path, fd: int, previous: dict[str, JobRecord], torn: bool):
         self.path = path
         self._fd = fd
+        self._lock_fd = -1
         self.previous = previous
         self.dropped_torn_line = torn
 
@@ -127,8 +151,20 @@ class RecordsFile:
         Raises:
             RecordsMismatchError: the file is from another sweep, names unknown jobs or other
                 params, or is damaged before its last line.
+            RunnerError: another run holds the file (a ``.<name>.lock`` beside it is locked).
         """
         path = Path(path)
+        lock_fd = _lock(path)
+        try:
+            store = cls._open(path, sweep=sweep, jobs=jobs, resume=resume)
+        except BaseException:
+            os.close(lock_fd)
+            raise
+        store._lock_fd = lock_fd
+        return store
+
+    @classmethod
+    def _open(cls, path: Path, *, sweep: str, jobs: Sequence[Job], resume: bool) -> RecordsFile:
         if path.is_symlink():
             raise RunnerError(f"records file {path} is a symlink; refusing to follow it")
         if path.exists() and not path.is_file():
@@ -191,6 +227,9 @@ class RecordsFile:
         if self._fd >= 0:
             os.close(self._fd)
             self._fd = -1
+        if self._lock_fd >= 0:
+            os.close(self._lock_fd)  # releases the lock
+            self._lock_fd = -1
 
     def __enter__(self) -> RecordsFile:
         return self

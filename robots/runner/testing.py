@@ -72,11 +72,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sleep", type=float, default=0.0)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--backend", default="local")
+    ap.add_argument("--address", default=None)
     ap.add_argument("--resume", action="store_true")
     ap.add_argument("--isolate", action="store_true")
     args = ap.parse_args(argv)
     cfg = RunnerConfig(
-        backend=args.backend, workers=args.workers, records_path=args.records,
+        backend=args.backend, workers=args.workers, address=args.address,
+        records_path=args.records,
         resume=args.resume, progress=False, isolate=args.isolate,
     )  # fmt: skip
     # by its module's name, not as __main__.SeededWorker, so that Ray actors can import it

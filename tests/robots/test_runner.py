@@ -189,3 +189,13 @@ def test_the_progress_bar_shows_jobs_done_and_failures(capsys):
     run_jobs(jobs, SeededWorker, RunnerConfig(progress=True))
     err = capsys.readouterr().err
     assert "3/3" in err and "failed=1" in err, err
+
+
+def test_two_runs_never_share_a_records_file(tmp_path):
+    from robots.runner import RecordsFile
+
+    jobs = toy_jobs(2)
+    with RecordsFile.open(tmp_path / "r.jsonl", sweep="s", jobs=jobs, resume=False):
+        with pytest.raises(RunnerError, match="in use by another run"):
+            run_jobs(jobs, SeededWorker, _cfg(records_path=tmp_path / "r.jsonl", sweep="s"))
+    assert run_jobs(jobs, SeededWorker, _cfg(records_path=tmp_path / "r.jsonl")).complete
