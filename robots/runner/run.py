@@ -114,6 +114,7 @@ def run_jobs(
     t_start = time.perf_counter()
     jobs = check_jobs(jobs)
     sweep = config.sweep or sweep_key(jobs)
+    backend = make_backend(config)  # before the records file: a missing Ray fails here
     store = None
     previous: dict[str, JobRecord] = {}
     if config.records_path is not None:
@@ -139,12 +140,12 @@ def run_jobs(
             dropped_torn_line=False if store is None else store.dropped_torn_line,
         )
 
-    backend = None
+    started = False
     clean = False
     with _Signals() as sig:
         try:
             if todo:
-                backend = make_backend(config)
+                started = True
                 backend.start(worker_factory, context)
                 sig.reinstall()
                 sig.defer = not backend.interruptible
@@ -157,9 +158,7 @@ def run_jobs(
                         attempts[job.id] = attempt
                         backend.submit(job)
                         inflight += 1
-                    events = backend.wait()
-                    sig.check()
-                    for ev in events:
+                    for ev in backend.wait():
                         inflight -= 1
                         job, attempt = by_id[ev.job_id], attempts[ev.job_id]
                         if ev.kind == "died" and attempt <= config.retries:
@@ -182,13 +181,14 @@ def run_jobs(
                             done[job.id] = rec
                             bar.set_postfix(failed=n_failed, refresh=False)
                             bar.update(1)
+                    sig.check()  # a deferred signal (Ray), once the finished jobs are recorded
             clean = True
         except _Interrupt as e:
             interrupted = e.signum
         finally:
             sig.defer = True  # a second Ctrl-C must not cut the clean-up short
             try:
-                if backend is not None:
+                if started:
                     backend.close(force=not clean)
             finally:
                 bar.close()
