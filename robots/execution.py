@@ -1,0 +1,487 @@
+"""Whole-motion execution: a planned path as one timed servo trajectory, run and judged in MuJoCo.
+
+A planned path of T vertices has T - 1 segments. Segment i (vertex i to vertex i + 1) gets
+
+    duration_i = max(min_segment_time, max_j |q_{i+1,j} - q_{i,j}| / (speed_fraction v))
+
+rounded up to whole control steps of the model's timestep (5 ms), with v the servos' velocity
+clamp (7.48 rad/s): the fastest joint of the segment moves at ``speed_fraction`` of the clamp,
+and no segment is shorter than ``min_segment_time``. Within a segment the servo targets move
+linearly from one vertex to the next, one target per control step; the targets then pass the
+emulated velocity clamp of :mod:`robots.servo` (a no-op for ``speed_fraction <= 1``, kept so
+that a hand-made trajectory cannot command faster than the servos can move). After the last
+vertex the targets are held for ``hold_time``.
+
+The robot starts at rest, placed on its foot at the first vertex exactly as
+:class:`robots.RolloutEvaluator` places an expansion's start, and runs the whole trajectory as
+one MuJoCo rollout: no re-placement between segments. The evaluator's own judge
+(:meth:`RolloutEvaluator._judge`, its thresholds in :class:`RolloutConfig`) decides the whole
+motion; the first failing segment is the first segment at whose end the motion so far already
+fails (every criterion but "did not settle" can only get worse as the motion goes on).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+
+from .exceptions import InvalidConfigurationError, RobotError
+from .khr2hv import Humanoid
+from .render import Renderer, filmstrip, save_gif, save_png
+from .rollout import FULL, RolloutConfig, RolloutEvaluator
+from .servo import MAX_SPEED, P_GAIN
+
+FORMAT = "manifold-rrt.timed-trajectory"
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class ExecutionConfig:
+    """How a path is timed for execution.
+
+    Attributes:
+        speed_fraction: fraction of the servo clamp the fastest joint of a segment moves at,
+            in (0, 1].
+        min_segment_time: shortest segment [s] (0.05 s: ten 5 ms control steps).
+        hold_time: time the last vertex is held after the motion, for "did not settle" [s].
+        max_speed: the servos' velocity clamp [rad/s].
+    """
+
+    speed_fraction: float = 0.5
+    min_segment_time: float = 0.05
+    hold_time: float = 0.5
+    max_speed: float = MAX_SPEED
+
+    def __post_init__(self) -> None:
+        for name in ("speed_fraction", "min_segment_time", "hold_time", "max_speed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InvalidConfigurationError(f"{name} must be a finite number; got {v!r}")
+            if v <= 0:
+                raise InvalidConfigurationError(f"{name} must be > 0; got {v!r}")
+        if self.speed_fraction > 1:
+            raise InvalidConfigurationError(
+                f"speed_fraction must be in (0, 1]; got {self.speed_fraction!r}"
+            )
+
+
+@dataclass(frozen=True)
+class TimedTrajectory:
+    """Servo targets at every control step of a whole motion.
+
+    Attributes:
+        time: (S + 1,) time of each row [s]; row 0 (t = 0) is the start pose, row k the target
+            commanded for the control step that ends at k dt.
+        targets: (S + 1, J) servo targets of all J actuated joints [rad].
+        segment: (S + 1,) segment each row belongs to: 0..T-2 for the motion (row 0 belongs to
+            segment 0), T - 1 for the final hold.
+        joint_names: the J actuated joints, the columns of ``targets``.
+        path: (T, 10) the planned vertices [rad].
+        vertex_times: (T,) time each vertex is commanded to be reached [s].
+        dt: control period [s] (the model's timestep).
+        config: the timing settings.
+    """
+
+    time: np.ndarray
+    targets: np.ndarray
+    segment: np.ndarray
+    joint_names: tuple[str, ...]
+    path: np.ndarray
+    vertex_times: np.ndarray
+    dt: float
+    config: ExecutionConfig
+
+    @property
+    def n_segments(self) -> int:
+        """T - 1, segments of the path (the final hold not counted)."""
+        return len(self.path) - 1
+
+    @property
+    def duration(self) -> float:
+        """Total time, final hold included [s]."""
+        return float(self.time[-1])
+
+
+@dataclass
+class ExecutionResult:
+    """Outcome of one continuous execution.
+
+    Attributes:
+        valid: the whole motion, final hold included, passed every check.
+        reason: "ok" or the evaluator's reason ("fell", "tilt", "gyro", "self-collision",
+            "ground contact other than the feet", "support lost", "did not settle").
+        failed_segment: None if valid; else the first segment i (vertex i -> i + 1) by whose
+            end the motion had failed, or ``n_segments`` when only the final hold failed
+            ("did not settle").
+        failed_time: time of the end of that segment [s], or None.
+        end_qpos: (nq,) physical MuJoCo position at the end.
+        end_q: (10,) physical planning joints at the end [rad].
+        foot_poses: {"l": (4, 4), "r": (4, 4)} physical sole poses at the end, world frame.
+        end_support: "left", "right", "double" or "none" at the end.
+        swing_position: (3,) the swing sole's centre in the stance frame at the end [m]
+            (origin at the stance sole's centre, z up, x along the stance sole's heading).
+        swing_yaw: swing sole's yaw relative to the stance sole at the end [rad].
+        task_error: |swing_position - target| [m] if a target was given, else None.
+        max_tilt_deg: largest torso tilt [deg].
+        max_gyro: largest torso angular rate [rad/s].
+        placed_stance: the foot the start was placed on ("l" or "r").
+        qpos: (S + 1, nq) physical positions at every control step (row 0: the start).
+        trajectory: the executed :class:`TimedTrajectory`.
+    """
+
+    valid: bool
+    reason: str
+    failed_segment: int | None
+    failed_time: float | None
+    end_qpos: np.ndarray
+    end_q: np.ndarray
+    foot_poses: dict[str, np.ndarray]
+    end_support: str
+    swing_position: np.ndarray
+    swing_yaw: float
+    task_error: float | None
+    max_tilt_deg: float
+    max_gyro: float
+    placed_stance: str
+    qpos: np.ndarray
+    trajectory: TimedTrajectory
+
+    @property
+    def task_error_mm(self) -> float | None:
+        """task_error in [mm], or None."""
+        return None if self.task_error is None else 1e3 * self.task_error
+
+
+def time_path(robot: Humanoid, path, config: ExecutionConfig | None = None) -> TimedTrajectory:
+    """Time a planned path for execution (see the module docstring for the timing model).
+
+    Args:
+        robot: the humanoid (its timestep and joint names).
+        path: (T, 10) planning configurations, T >= 2 [rad].
+        config: timing settings.
+
+    Returns:
+        A :class:`TimedTrajectory`.
+
+    Raises:
+        InvalidConfigurationError: the path has the wrong shape, NaN or a joint out of limits.
+    """
+    cfg = config or ExecutionConfig()
+    path = np.asarray(robot.check(np.asarray(path, dtype=float), "path"), dtype=float)
+    if path.ndim != 2 or len(path) < 2:
+        raise InvalidConfigurationError(f"path must have shape (T, 10), T >= 2; got {path.shape}")
+    dt = float(robot.model.opt.timestep)
+    speed = cfg.speed_fraction * cfg.max_speed
+    rows, seg = [path[0][None]], [np.zeros(1, dtype=int)]
+    vertex_steps = [0]
+    for i in range(len(path) - 1):
+        a, b = path[i], path[i + 1]
+        duration = max(cfg.min_segment_time, float(np.abs(b - a).max()) / speed)
+        n = max(1, math.ceil(duration / dt - 1e-9))
+        frac = np.arange(1, n + 1)[:, None] / n
+        rows.append(a + frac * (b - a))  # (n, 10)
+        seg.append(np.full(n, i))
+        vertex_steps.append(vertex_steps[-1] + n)
+    n_hold = math.ceil(cfg.hold_time / dt - 1e-9)
+    rows.append(np.repeat(path[-1][None], n_hold, axis=0))
+    seg.append(np.full(n_hold, len(path) - 1))
+    targets = _clamp(robot.full(np.concatenate(rows)), dt, cfg.max_speed)
+    n_rows = len(targets)
+    return TimedTrajectory(
+        time=np.arange(n_rows) * dt,
+        targets=targets,
+        segment=np.concatenate(seg),
+        joint_names=tuple(robot.joint_names),
+        path=path,
+        vertex_times=np.array(vertex_steps) * dt,
+        dt=dt,
+        config=cfg,
+    )
+
+
+def _clamp(targets: np.ndarray, dt: float, max_speed: float) -> np.ndarray:
+    """Rate-limit (S + 1, J) targets as :func:`robots.servo.servo_targets` does for one step:
+    the first command may lead the start by max_speed (dt + 1 / P), later ones move at most
+    max_speed dt per step."""
+    out = targets.copy()
+    lead = max_speed * (dt + 1.0 / P_GAIN)
+    out[1] = np.clip(targets[1], targets[0] - lead, targets[0] + lead) if len(out) > 1 else out[0]
+    for k in range(2, len(out)):
+        out[k] = out[k - 1] + np.clip(targets[k] - out[k - 1], -max_speed * dt, max_speed * dt)
+    return out
+
+
+def execute(
+    robot: Humanoid,
+    path,
+    config: ExecutionConfig | None = None,
+    evaluator: RolloutEvaluator | None = None,
+    target=None,
+    stance: str = "r",
+) -> ExecutionResult:
+    """Time a path and run it as one continuous motion (see :func:`execute_trajectory`).
+
+    Args:
+        robot: the humanoid.
+        path: (T, 10) planning configurations [rad].
+        config: timing settings.
+        evaluator: whose thresholds judge the motion; default a fresh ``RolloutEvaluator``
+            with the default :class:`RolloutConfig`.
+        target: optional (3,) swing-sole target in the stance frame [m].
+        stance: the task's stance foot, "l" or "r" (all shipped tasks stand on the right),
+            for the task-space error; the other foot is the swing foot.
+    """
+    return execute_trajectory(robot, time_path(robot, path, config), evaluator, target, stance)
+
+
+def execute_trajectory(
+    robot: Humanoid,
+    trajectory: TimedTrajectory,
+    evaluator: RolloutEvaluator | None = None,
+    target=None,
+    stance: str = "r",
+) -> ExecutionResult:
+    """Run a timed trajectory in MuJoCo from a static start and judge the whole motion.
+
+    The start is the evaluator's: ``robot.place_on_foot(path[0])`` (auto stance), at rest.
+    Then every row of ``trajectory.targets`` after the first is one control step.
+
+    Args:
+        robot: the humanoid.
+        trajectory: from :func:`time_path` or :func:`load_trajectory`.
+        evaluator: whose thresholds judge the motion; default a fresh ``RolloutEvaluator``.
+        target: optional (3,) swing-sole target in the stance frame [m].
+        stance: the task's stance foot ("l" or "r") for ``swing_position`` and the error.
+
+    Returns:
+        An :class:`ExecutionResult`; a motion that fails is a result, not an exception.
+    """
+    if stance not in ("l", "r"):
+        raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
+    if tuple(trajectory.joint_names) != tuple(robot.joint_names):
+        raise RobotError(
+            f"trajectory joints {trajectory.joint_names} differ from the robot's "
+            f"{robot.joint_names}"
+        )
+    if target is not None:
+        target = np.asarray(target, dtype=float)
+        if target.shape != (3,) or not np.isfinite(target).all():
+            raise InvalidConfigurationError(f"target must be a finite (3,) array; got {target}")
+    own = evaluator is None
+    ev = evaluator or RolloutEvaluator(robot, RolloutConfig(nthread=1))
+    try:
+        return _run(robot, trajectory, ev, target, stance)
+    finally:
+        if own:
+            ev.close()
+
+
+def _run(robot, traj: TimedTrajectory, ev: RolloutEvaluator, target, stance) -> ExecutionResult:
+    m = robot.model
+    q0 = traj.targets[0, robot.planning_index]
+    placed = robot.place_on_foot(q0)
+    d = mujoco.MjData(m)
+    d.qpos[:] = placed.qpos
+    d.qpos[7:] = traj.targets[0]
+    d.qvel[:] = 0
+    init = np.empty(mujoco.mj_stateSize(m, FULL))
+    mujoco.mj_getState(m, d, init, FULL)
+    ctrl = traj.targets[1:]  # (S, J)
+    state, sens = mj_rollout.rollout(m, d, init[None], ctrl[None])  # (1, S, nstate)
+    reason, support, tilt, gyro = ev._judge(state, sens)[0]
+    failed_segment = failed_time = None
+    if reason != "ok":
+        failed_segment, failed_time = traj.n_segments, traj.duration
+        # segment i ends at row vertex_steps[i + 1], i.e. after that many control steps
+        ends = np.round(traj.vertex_times[1:] / traj.dt).astype(int)
+        for i, n in enumerate(ends):
+            r = ev._judge(state[:, :n], sens[:, :n])[0][0]
+            if r not in ("ok", "did not settle"):
+                failed_segment, failed_time, reason = i, float(traj.time[n]), r
+                break
+    qpos = np.concatenate([init[None, 1 : 1 + m.nq], state[0, :, 1 : 1 + m.nq]])
+    mujoco.mj_setState(m, d, state[0, -1], FULL)
+    mujoco.mj_forward(m, d)
+    feet = {}
+    for s in "lr":
+        t = np.eye(4)
+        sid = m.site(f"{s}_sole").id
+        t[:3, :3], t[:3, 3] = d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid]
+        feet[s] = t
+    swing_pos, swing_yaw = relative_swing(feet, stance)
+    err = None if target is None else float(np.linalg.norm(swing_pos - target))
+    return ExecutionResult(
+        valid=reason == "ok",
+        reason=reason,
+        failed_segment=failed_segment,
+        failed_time=failed_time,
+        end_qpos=qpos[-1].copy(),
+        end_q=qpos[-1, 7 + robot.planning_index].copy(),
+        foot_poses=feet,
+        end_support=support,
+        swing_position=swing_pos,
+        swing_yaw=swing_yaw,
+        task_error=err,
+        max_tilt_deg=tilt,
+        max_gyro=gyro,
+        placed_stance=placed.stance,
+        qpos=qpos,
+        trajectory=traj,
+    )
+
+
+def relative_swing(feet: dict[str, np.ndarray], stance: str = "r") -> tuple[np.ndarray, float]:
+    """The swing sole relative to the stance sole, in the stance frame.
+
+    The stance frame has its origin at the stance sole's centre, z up (world), and x along the
+    stance sole's heading: p = R_z(-psi_s) (p_swing - p_stance), yaw = psi_swing - psi_s
+    wrapped to (-pi, pi].
+
+    Args:
+        feet: {"l": (4, 4), "r": (4, 4)} sole poses in any common frame with z up.
+        stance: the stance foot, "l" or "r".
+
+    Returns:
+        (3,) position [m] and yaw [rad].
+    """
+    swing = "l" if stance == "r" else "r"
+    ts, tw = np.asarray(feet[stance]), np.asarray(feet[swing])
+    psi = math.atan2(ts[1, 0], ts[0, 0])
+    c, s = math.cos(psi), math.sin(psi)
+    rz_t = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    pos = rz_t @ (tw[:3, 3] - ts[:3, 3])
+    yaw = math.atan2(tw[1, 0], tw[0, 0]) - psi
+    return pos, float(math.atan2(math.sin(yaw), math.cos(yaw)))
+
+
+def save_trajectory(trajectory: TimedTrajectory, path) -> tuple[Path, Path]:
+    """Write a timed trajectory as CSV (any tool) plus a JSON sidecar with its metadata.
+
+    The CSV has a header ``time, segment, <joint names>`` and one row per control step, numbers
+    written with 17 significant digits (a float64 round trip). The JSON (same stem) holds the
+    format, dt, joint names, timing settings, the planned vertices and their times.
+
+    Args:
+        trajectory: the trajectory.
+        path: the CSV path (a ``.json`` with the same stem is written beside it).
+
+    Returns:
+        The CSV and JSON paths.
+    """
+    csv_path = Path(path)
+    csv_path.parent.mkdir(parents=True, exist_ok=True)
+    json_path = csv_path.with_suffix(".json")
+    with csv_path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["time", "segment", *trajectory.joint_names])
+        for t, s, row in zip(trajectory.time, trajectory.segment, trajectory.targets, strict=True):
+            w.writerow([f"{t:.17g}", int(s), *(f"{v:.17g}" for v in row)])
+    meta = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "csv": csv_path.name,
+        "dt": trajectory.dt,
+        "joint_names": list(trajectory.joint_names),
+        "config": asdict(trajectory.config),
+        "path": trajectory.path.tolist(),
+        "vertex_times": trajectory.vertex_times.tolist(),
+        "n_rows": len(trajectory.time),
+    }
+    json_path.write_text(json.dumps(meta, indent=1))
+    return csv_path, json_path
+
+
+def load_trajectory(path) -> TimedTrajectory:
+    """Read a trajectory written by :func:`save_trajectory` (the CSV or its JSON sidecar).
+
+    Raises:
+        RobotError: the JSON is not of this format or version, or the CSV does not match it.
+    """
+    p = Path(path)
+    json_path, csv_path = p.with_suffix(".json"), p.with_suffix(".csv")
+    meta = json.loads(json_path.read_text())
+    if meta.get("format") != FORMAT or meta.get("format_version") != FORMAT_VERSION:
+        raise RobotError(
+            f"{json_path}: not a {FORMAT} file of version {FORMAT_VERSION} "
+            f"(format {meta.get('format')!r}, version {meta.get('format_version')!r})"
+        )
+    with csv_path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], np.array(rows[1:], dtype=float)
+    if header != ["time", "segment", *meta["joint_names"]] or len(body) != meta["n_rows"]:
+        raise RobotError(f"{csv_path}: header or row count differs from {json_path.name}")
+    return TimedTrajectory(
+        time=body[:, 0],
+        targets=body[:, 2:],
+        segment=body[:, 1].astype(int),
+        joint_names=tuple(meta["joint_names"]),
+        path=np.array(meta["path"], dtype=float),
+        vertex_times=np.array(meta["vertex_times"], dtype=float),
+        dt=float(meta["dt"]),
+        config=ExecutionConfig(**meta["config"]),
+    )
+
+
+def render_execution(
+    robot: Humanoid,
+    result: ExecutionResult,
+    filmstrip_png=None,
+    gif=None,
+    n_frames: int = 6,
+    fps: float = 20.0,
+    renderer: Renderer | None = None,
+) -> list[np.ndarray]:
+    """Render the recorded physical motion of an execution (not the planned vertices).
+
+    Frames are taken every 1 / fps of simulated time (the GIF plays in real time), the camera
+    fixed on the start position.
+
+    Args:
+        robot: the humanoid.
+        result: from :func:`execute`.
+        filmstrip_png: optional path of an n_frames filmstrip.
+        gif: optional path of the animated GIF.
+        n_frames: filmstrip frames.
+        fps: frames per simulated second.
+        renderer: optional renderer to reuse.
+
+    Returns:
+        The rendered (H, W, 3) uint8 frames.
+    """
+    step = max(1, round(1.0 / (fps * result.trajectory.dt)))
+    idx = list(range(0, len(result.qpos), step))
+    if idx[-1] != len(result.qpos) - 1:
+        idx.append(len(result.qpos) - 1)
+    look = np.array([result.qpos[0, 0], result.qpos[0, 1], 0.15])
+    r = renderer or Renderer(robot)
+    try:
+        frames = [r.frame(result.qpos[i], lookat=look) for i in idx]
+    finally:
+        if renderer is None:
+            r.close()
+    if filmstrip_png is not None:
+        save_png(filmstrip(frames, n_frames), filmstrip_png)
+    if gif is not None:
+        save_gif(frames, gif, fps=fps)
+    return frames
+
+
+__all__ = [
+    "ExecutionConfig",
+    "TimedTrajectory",
+    "ExecutionResult",
+    "time_path",
+    "execute",
+    "execute_trajectory",
+    "relative_swing",
+    "save_trajectory",
+    "load_trajectory",
+    "render_execution",
+]

@@ -1,0 +1,161 @@
+"""Whole-motion execution: demonstrations run as one motion, a bad segment is found, exported
+trajectories replay to the same verdict."""
+
+import csv
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+import robots
+from robots import demonstrations
+from robots.execution import (
+    ExecutionConfig,
+    execute,
+    execute_trajectory,
+    load_trajectory,
+    render_execution,
+    save_trajectory,
+    time_path,
+)
+
+
+def _demo_path(task: str, every: int = 10) -> np.ndarray:
+    q = demonstrations.load(task).original
+    path = q[::every]
+    return path if np.array_equal(path[-1], q[-1]) else np.vstack([path, q[-1]])
+
+
+@pytest.mark.parametrize("task", ["step", "kick"])
+def test_demonstration_executes(robot, evaluator, task):
+    r = execute(robot, _demo_path(task), evaluator=evaluator)
+    assert r.valid, (r.reason, r.failed_segment)
+    assert r.reason == "ok" and r.failed_segment is None and r.failed_time is None
+    want = demonstrations.TASKS[task].end_support
+    assert r.end_support == want, (r.end_support, want)
+    assert r.max_tilt_deg < evaluator.config.max_tilt_deg
+
+
+def test_step_end_foot_measured_in_simulation(robot, evaluator):
+    """The left sole ends about 4 cm ahead of the right (the demonstration's step), and the
+    error is measured against the physical pose, not the vertex."""
+    r = execute(robot, _demo_path("step"), evaluator=evaluator, target=[0.04, 0.08, 0.0])
+    assert 0.03 < r.swing_position[0] < 0.05, r.swing_position
+    assert abs(r.swing_position[2]) < 3e-3, r.swing_position
+    assert r.task_error == pytest.approx(np.linalg.norm(r.swing_position - [0.04, 0.08, 0.0]))
+    assert r.task_error_mm == pytest.approx(1e3 * r.task_error)
+    # the physical end differs from the commanded last vertex (servo compliance under load)
+    assert np.abs(r.end_q - r.trajectory.path[-1]).max() > 1e-4
+
+
+def test_bad_segment_is_found(robot, evaluator):
+    """A vertex that crosses the swing leg into the stance leg: the motion fails on the
+    segment that goes to it (index 5 for vertex 6), not before and not at the end."""
+    path = _demo_path("step")
+    path[6, 0] = robot.planning_upper[0]  # l_hip_roll at its limit: legs collide
+    r = execute(robot, path, evaluator=evaluator)
+    assert not r.valid
+    assert r.reason == "self-collision", r.reason
+    assert r.failed_segment == 5, r.failed_segment
+    t = r.trajectory
+    assert t.vertex_times[5] < r.failed_time <= t.vertex_times[6] + 1e-12
+
+
+def test_unsettled_end_is_blamed_on_the_hold(robot, evaluator):
+    """A fast last segment with a 5 ms hold: only the end fails, so the hold is blamed."""
+    path = _demo_path("step")
+    cfg = ExecutionConfig(speed_fraction=1.0, min_segment_time=0.005, hold_time=0.005)
+    r = execute(robot, path, cfg, evaluator=evaluator)
+    assert r.reason == "did not settle", r.reason
+    assert r.failed_segment == len(path) - 1  # n_segments: the final hold
+
+
+def test_timing_respects_speed_and_minimum(robot, evaluator):
+    path = _demo_path("kick")
+    cfg = ExecutionConfig(speed_fraction=0.4, min_segment_time=0.08, hold_time=0.3)
+    t = time_path(robot, path, cfg)
+    dt = robot.model.opt.timestep
+    assert t.dt == dt and t.targets.shape == (len(t.time), len(robot.joint_names))
+    speed = np.abs(np.diff(t.targets, axis=0)).max() / dt
+    assert speed <= 0.4 * evaluator.config.max_speed + 1e-9, speed
+    durations = np.diff(t.vertex_times)
+    assert durations.min() >= 0.08 - 1e-12, durations.min()
+    np.testing.assert_allclose(
+        t.targets[np.round(t.vertex_times / dt).astype(int)][:, robot.planning_index],
+        path,
+        atol=1e-12,
+    )  # every vertex is commanded exactly at its time
+    assert t.duration == pytest.approx(t.vertex_times[-1] + 0.3, abs=dt)
+    assert (t.segment[-1], t.segment[0]) == (len(path) - 1, 0)
+    assert (np.diff(t.segment) >= 0).all()
+
+
+def test_config_validates():
+    for bad in (
+        {"speed_fraction": 0},
+        {"speed_fraction": 1.5},
+        {"min_segment_time": -1},
+        {"hold_time": float("nan")},
+    ):
+        with pytest.raises(robots.InvalidConfigurationError, match=next(iter(bad))):
+            ExecutionConfig(**bad)
+
+
+def test_bad_path_is_rejected(robot):
+    with pytest.raises(robots.InvalidConfigurationError):
+        time_path(robot, np.zeros((3, 9)))
+    with pytest.raises(robots.InvalidConfigurationError):
+        time_path(robot, robot.stand[None])  # a single vertex has no segment
+
+
+def test_export_reloads_and_replays(robot, evaluator, tmp_path):
+    for path in (_demo_path("kick"), _bad_kick(robot)):
+        r = execute(robot, path, evaluator=evaluator)
+        csv_path, json_path = save_trajectory(r.trajectory, tmp_path / "kick.csv")
+        with csv_path.open() as f:
+            header = next(csv.reader(f))
+        assert header == ["time", "segment", *robot.joint_names]
+        loaded = load_trajectory(json_path)
+        np.testing.assert_array_equal(loaded.targets, r.trajectory.targets)
+        np.testing.assert_array_equal(loaded.time, r.trajectory.time)
+        again = execute_trajectory(robot, loaded, evaluator)
+        assert (again.valid, again.reason, again.failed_segment) == (
+            r.valid,
+            r.reason,
+            r.failed_segment,
+        )
+        np.testing.assert_array_equal(again.end_qpos, r.end_qpos)
+
+
+def _bad_kick(robot):
+    path = _demo_path("kick")
+    path[4, 0] = robot.planning_upper[0]
+    return path
+
+
+def test_same_input_same_result(robot, evaluator):
+    path = _bad_kick(robot)
+    a = execute(robot, path, evaluator=evaluator, target=[0.05, 0.08, 0.03])
+    b = execute(robot, path, evaluator=evaluator, target=[0.05, 0.08, 0.03])
+    np.testing.assert_array_equal(a.qpos, b.qpos)
+    assert (a.reason, a.failed_segment, a.task_error) == (b.reason, b.failed_segment, b.task_error)
+
+
+def test_filmstrip_and_gif_from_the_physical_motion(robot, evaluator, tmp_path):
+    r = execute(robot, _demo_path("step", 20), evaluator=evaluator)
+    try:
+        renderer = robots.Renderer(robot, width=96, height=96)
+    except robots.RenderError as e:
+        pytest.skip(str(e))
+    try:
+        frames = render_execution(
+            robot, r, tmp_path / "s.png", tmp_path / "s.gif", n_frames=3, renderer=renderer
+        )
+    finally:
+        renderer.close()
+    step = round(1 / (20.0 * r.trajectory.dt))
+    shown = list(range(0, len(r.qpos), step))
+    assert len(frames) == len(shown) + (shown[-1] != len(r.qpos) - 1)
+    assert iio.imread(tmp_path / "s.png").shape == (96, 3 * 96, 3)
+    assert iio.imread(tmp_path / "s.gif").shape[0] == len(frames)
+    assert np.abs(frames[0].astype(int) - frames[len(frames) // 2].astype(int)).mean() > 0.5
