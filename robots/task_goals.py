@@ -1,0 +1,366 @@
+"""Task-space goals: a goal configuration on a learned manifold whose swing foot reaches a target.
+
+The target is the swing sole's centre relative to the stance sole, in the stance frame of
+:func:`robots.execution.relative_swing` (origin at the stance sole's centre, z up, x along the
+stance sole's heading; the stance sole flat on the floor), optionally with a yaw.
+
+Method: tangent-projected, damped Gauss-Newton (Levenberg-Marquardt) steps on the manifold,
+from R starts at once. With p(x) the swing-sole position from :class:`robots.Kinematics`
+(pytorch-kinematics, batched, differentiable), e = p(x) - p*, J = de/dx (B, 3, 10) by autograd
+and Q = orth(H(x)) (B, 10, d) the learned tangent basis, each start takes
+
+    du = -(A^T A + lambda I)^{-1} A^T e,    A = J Q,    x <- Proj(clip(x + s Q du)),
+
+with the step capped at ``max_step`` neighbour scales, clipped to the joint limits and put back
+on the manifold by :class:`torchmanifold.Projection` started at x. A step that does not lower
+the error is refused and that start's trust factor s is halved (it grows back by 1.5 up to 1
+after a success). The starts are the R training points (the model's anchors) whose swing feet
+are nearest the target. The candidates that reach the target (error <= ``reach_tol``) are then
+checked statically by the evaluator (placed at q, servos held at q: valid), and must end in the
+task's support phase; the best one that passes is the goal.
+
+Expected failures are a status in the result, not an exception: "unreachable" (no start got
+within ``reach_tol``; the message says "unreachable: best error X mm") or "unstable" (some
+reached, none passed the static check). :meth:`TaskGoalResult.raise_for_status` turns them into
+:class:`UnreachableGoalError` / :class:`UnstableGoalError` for callers that prefer exceptions.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from torchmanifold import LSML, Projection, ProjectionConfig
+
+from .exceptions import InvalidConfigurationError, RobotError
+from .khr2hv import Humanoid
+from .kinematics import Kinematics
+from .rollout import RolloutEvaluator
+
+SUPPORTS = ("double", "left", "right")
+
+
+class UnreachableGoalError(RobotError):
+    """No configuration on the manifold brings the swing foot within tolerance of the target.
+
+    Attributes:
+        best_error: the smallest foot error found [m].
+    """
+
+    def __init__(self, message: str, best_error: float) -> None:
+        super().__init__(message)
+        self.best_error = best_error
+
+
+class UnstableGoalError(RobotError):
+    """Configurations reach the target, but none passes the static check."""
+
+
+@dataclass(frozen=True)
+class TaskGoalConfig:
+    """Settings of the task-space goal solver.
+
+    Attributes:
+        n_starts: R, training points the solver starts from (those whose feet are nearest).
+        max_iter: Gauss-Newton iterations per start.
+        tol: a start stops once its foot error is below this [m].
+        reach_tol: the best error above this means "unreachable" [m].
+        damping: lambda, Levenberg damping [m^2].
+        max_step: cap of one step's length, in neighbour scales of the model.
+        yaw_weight: weight of the yaw error when a target yaw is given [m/rad].
+        static_check: run the evaluator's static check (placement stable, support phase).
+        projection: settings of the projection back onto the manifold after each step.
+    """
+
+    n_starts: int = 8
+    max_iter: int = 100
+    tol: float = 2e-4
+    reach_tol: float = 3e-3
+    damping: float = 1e-6
+    max_step: float = 1.0
+    yaw_weight: float = 0.05
+    static_check: bool = True
+    projection: ProjectionConfig = field(default_factory=ProjectionConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("n_starts", "max_iter"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise InvalidConfigurationError(f"{name} must be an integer >= 1; got {v!r}")
+        for name in ("tol", "reach_tol", "damping", "max_step", "yaw_weight"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InvalidConfigurationError(f"{name} must be a finite number; got {v!r}")
+            if v <= 0:
+                raise InvalidConfigurationError(f"{name} must be > 0; got {v!r}")
+        if self.tol > self.reach_tol:
+            raise InvalidConfigurationError(
+                f"tol ({self.tol}) must not exceed reach_tol ({self.reach_tol})"
+            )
+
+
+@dataclass
+class TaskGoalResult:
+    """Outcome of :func:`solve_task_goal`.
+
+    Attributes:
+        status: "ok", "unreachable" or "unstable".
+        message: "ok", "unreachable: best error X mm" or why the reached goals were refused.
+        q: (10,) the goal configuration (the best candidate, also when status is not "ok")
+            [rad].
+        swing_position: (3,) achieved swing-sole position in the stance frame (kinematics) [m].
+        swing_yaw: achieved swing-sole yaw relative to the stance sole [rad].
+        error: |swing_position - target| [m].
+        yaw_error: |swing_yaw - target yaw| [rad], or None when no yaw was asked.
+        support: the support phase the static check ended in ("" when not checked).
+        manifold_residual: tangential residual of the goal's last projection [rad].
+        candidates: (R, 10) every start's end point [rad].
+        candidate_errors: (R,) their foot errors [m].
+        candidate_static: R strings: the static check's reason per candidate ("ok", the
+            evaluator's reason, "wrong support: ...", or "not reached").
+        iterations: iterations run.
+        time_s: wall time [s].
+    """
+
+    status: str
+    message: str
+    q: np.ndarray
+    swing_position: np.ndarray
+    swing_yaw: float
+    error: float
+    yaw_error: float | None
+    support: str
+    manifold_residual: float
+    candidates: np.ndarray
+    candidate_errors: np.ndarray
+    candidate_static: list[str]
+    iterations: int
+    time_s: float
+
+    @property
+    def success(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def error_mm(self) -> float:
+        return 1e3 * self.error
+
+    def raise_for_status(self) -> TaskGoalResult:
+        """Return self if status is "ok", else raise the matching error.
+
+        Raises:
+            UnreachableGoalError: status "unreachable" (``best_error`` in [m]).
+            UnstableGoalError: status "unstable".
+        """
+        if self.status == "unreachable":
+            raise UnreachableGoalError(self.message, self.error)
+        if self.status == "unstable":
+            raise UnstableGoalError(self.message)
+        return self
+
+
+def swing_pose(
+    kin: Kinematics, q: torch.Tensor, stance: str = "r"
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Swing-sole position and yaw in the stance frame, differentiable: (B, 10) -> (B, 3), (B,).
+
+    Args:
+        kin: the kinematics.
+        q: (B, 10) planning configurations [rad].
+        stance: "l" or "r".
+    """
+    feet = kin.foot_poses(q, stance=stance)
+    swing = "l" if stance == "r" else "r"
+    ts, tw = feet[stance], feet[swing]
+    psi = torch.atan2(ts[:, 1, 0], ts[:, 0, 0])
+    c, s = psi.cos(), psi.sin()
+    d = tw[:, :3, 3] - ts[:, :3, 3]  # (B, 3)
+    pos = torch.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]], -1)
+    yaw = torch.atan2(tw[:, 1, 0], tw[:, 0, 0]) - psi
+    return pos, torch.atan2(yaw.sin(), yaw.cos())
+
+
+def solve_task_goal(
+    robot: Humanoid,
+    model: LSML,
+    target,
+    target_yaw: float | None = None,
+    stance: str = "r",
+    end_support: str | None = None,
+    evaluator: RolloutEvaluator | None = None,
+    config: TaskGoalConfig | None = None,
+    kinematics: Kinematics | None = None,
+) -> TaskGoalResult:
+    """A configuration on the learned manifold whose swing sole reaches a target.
+
+    Args:
+        robot: the humanoid.
+        model: the task's learned manifold (D = 10 planning joints).
+        target: (3,) swing-sole position in the stance frame [m].
+        target_yaw: optional swing-sole yaw relative to the stance sole [rad].
+        stance: the stance foot, "l" or "r" (the shipped tasks stand on the right foot).
+        end_support: the support phase the goal must be in ("double", "left", "right"), or
+            None to accept any; e.g. ``robots.demonstrations.TASKS[task].end_support``.
+        evaluator: for the static check; default a fresh ``RolloutEvaluator``.
+        config: solver settings.
+        kinematics: optional :class:`Kinematics` to reuse (float64).
+
+    Returns:
+        A :class:`TaskGoalResult`; "unreachable" and "unstable" are statuses, not exceptions.
+
+    Raises:
+        InvalidConfigurationError: bad target, stance, support or model dimension.
+    """
+    t0 = time.perf_counter()
+    cfg = config or TaskGoalConfig()
+    target = np.asarray(target, dtype=float)
+    if target.shape != (3,) or not np.isfinite(target).all():
+        raise InvalidConfigurationError(f"target must be a finite (3,) array [m]; got {target}")
+    if stance not in ("l", "r"):
+        raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
+    if end_support is not None and end_support not in SUPPORTS:
+        raise InvalidConfigurationError(
+            f"end_support must be one of {SUPPORTS} or None; got {end_support!r}"
+        )
+    if model.ambient_dim != 10:
+        raise InvalidConfigurationError(
+            f"the model must live in the 10 planning joints; got D={model.ambient_dim}"
+        )
+    kin = kinematics or Kinematics(robot)
+    dtype = kin.dtype
+    tgt = torch.tensor(target, dtype=dtype)
+    lo = torch.tensor(robot.planning_lower, dtype=dtype)
+    hi = torch.tensor(robot.planning_upper, dtype=dtype)
+
+    def residual(x: torch.Tensor) -> torch.Tensor:  # (B, 10) -> (B, 3 or 4)
+        pos, yaw = swing_pose(kin, x, stance)
+        r = pos - tgt
+        if target_yaw is None:
+            return r
+        dy = yaw - target_yaw
+        return torch.cat([r, cfg.yaw_weight * torch.atan2(dy.sin(), dy.cos())[:, None]], 1)
+
+    anchors = model.anchors.to(dtype)
+    with torch.no_grad():
+        start_err = residual(anchors).norm(dim=1)
+    r = min(cfg.n_starts, len(anchors))
+    x = anchors[start_err.argsort()[:r]].clone()  # (R, 10)
+    proj = Projection(model, cfg.projection)
+    cap = cfg.max_step * model.neighbour_scale
+    with torch.no_grad():
+        err = residual(x).norm(dim=1)
+    trust = torch.ones(r, dtype=dtype)
+    man_res = torch.zeros(r, dtype=dtype)
+    active = err > cfg.tol
+    it = 0
+    for _ in range(cfg.max_iter):
+        if not bool(active.any()):
+            break
+        it += 1
+        idx = active.nonzero()[:, 0]
+        xa = x[idx].clone().requires_grad_(True)
+        e = residual(xa)  # (A, m)
+        jac = torch.stack(
+            [
+                torch.autograd.grad(e[:, k].sum(), xa, retain_graph=True)[0]
+                for k in range(e.shape[1])
+            ],
+            1,
+        )  # (A, m, 10)
+        e = e.detach()
+        with torch.no_grad():
+            q = model.tangent_basis(xa.detach())  # (A, 10, d)
+            a = jac @ q  # (A, m, d)
+            eye = torch.eye(q.shape[-1], dtype=dtype)
+            lhs = a.transpose(1, 2) @ a + cfg.damping * eye
+            du = -torch.linalg.solve(lhs, (a.transpose(1, 2) @ e[..., None]))[..., 0]  # (A, d)
+            step = (q @ du[..., None])[..., 0] * trust[idx, None]  # (A, 10)
+            n = step.norm(dim=1, keepdim=True)
+            step = step * (cap / n.clamp_min(cap))
+            cand = torch.minimum(torch.maximum(xa.detach() + step, lo), hi)
+            pr = proj(cand, start=xa.detach())
+            new = torch.minimum(torch.maximum(pr.points, lo), hi)
+            new_err = residual(new).norm(dim=1)
+            better = new_err < err[idx]
+            acc = idx[better]
+            x[acc], err[acc], man_res[acc] = new[better], new_err[better], pr.residual[better]
+            trust[acc] = (1.5 * trust[acc]).clamp(max=1.0)
+            trust[idx[~better]] *= 0.5
+            active = (err > cfg.tol) & (trust > 1e-4)
+    with torch.no_grad():
+        pos, yaw = swing_pose(kin, x, stance)
+        perr = (pos - tgt).norm(dim=1)
+    xs = x.numpy().copy()
+    perr_np = perr.numpy().copy()
+    reached = perr_np <= cfg.reach_tol
+    static = ["not reached"] * r
+    supports = [""] * r
+    if cfg.static_check and reached.any():
+        own = evaluator is None
+        ev = evaluator or RolloutEvaluator(robot)
+        try:
+            ids = np.flatnonzero(reached)
+            res = ev.evaluate(xs[ids], xs[ids])
+        finally:
+            if own:
+                ev.close()
+        for k, i in enumerate(ids):
+            supports[i] = res.support[k]
+            if res.reasons[k] != "ok":
+                static[i] = res.reasons[k]
+            elif end_support is not None and res.support[k] != end_support:
+                static[i] = f"wrong support: {res.support[k]} (the task ends in {end_support})"
+            else:
+                static[i] = "ok"
+    elif reached.any():
+        static = ["ok" if ok else "not reached" for ok in reached]
+    passing = np.flatnonzero(np.array(static) == "ok")
+    if len(passing):
+        best = int(passing[np.argmin(perr_np[passing])])
+        status, message = "ok", "ok"
+    elif reached.any():
+        best = int(np.flatnonzero(reached)[np.argmin(perr_np[reached])])
+        status = "unstable"
+        message = (
+            "unstable: every configuration reaching the target fails the static check ("
+            + (", ".join(sorted({s for s in static if s != "not reached"})))
+            + ")"
+        )
+    else:
+        best = int(np.argmin(perr_np))
+        status = "unreachable"
+        message = f"unreachable: best error {1e3 * perr_np[best]:.1f} mm"
+    yaw_b = float(yaw[best])
+    yaw_err = None
+    if target_yaw is not None:
+        yaw_err = abs(math.atan2(math.sin(yaw_b - target_yaw), math.cos(yaw_b - target_yaw)))
+    return TaskGoalResult(
+        status=status,
+        message=message,
+        q=xs[best],
+        swing_position=pos[best].numpy().copy(),
+        swing_yaw=yaw_b,
+        error=float(perr_np[best]),
+        yaw_error=yaw_err,
+        support=supports[best],
+        manifold_residual=float(man_res[best]),
+        candidates=xs,
+        candidate_errors=perr_np,
+        candidate_static=static,
+        iterations=it,
+        time_s=time.perf_counter() - t0,
+    )
+
+
+__all__ = [
+    "TaskGoalConfig",
+    "TaskGoalResult",
+    "UnreachableGoalError",
+    "UnstableGoalError",
+    "solve_task_goal",
+    "swing_pose",
+]

@@ -1,0 +1,145 @@
+"""Task-space goals: the solver finds a known foot target on a learned manifold, stays on the
+manifold, checks the goal statically, and says when a target is out of reach."""
+
+import re
+
+import numpy as np
+import pytest
+import torch
+
+import robots
+import torchmanifold
+from robots import demonstrations
+from robots.task_goals import (
+    TaskGoalConfig,
+    UnreachableGoalError,
+    UnstableGoalError,
+    solve_task_goal,
+    swing_pose,
+)
+
+
+@pytest.fixture(scope="module")
+def kick():
+    demos = demonstrations.load("kick")
+    torch.manual_seed(0)
+    # every 3rd sample: small data, and neighbouring training points 3 to 9 mm apart at the foot
+    model, _ = torchmanifold.fit_lsml([torch.tensor(t[::3]) for t in demos.trajectories])
+    return demos, model
+
+
+@pytest.fixture(scope="module")
+def kin(robot):
+    return robots.Kinematics(robot)
+
+
+def _foot(kin, q):
+    return swing_pose(kin, torch.as_tensor(q, dtype=torch.float64)[None])[0][0].numpy()
+
+
+def test_swing_pose_matches_mujoco(robot, kin, kick):
+    """The differentiable stance-frame foot position equals the one measured in MuJoCo."""
+    from robots.execution import execute
+
+    demos, _ = kick
+    q = demos.goal
+    placed = robot.place_on_foot(q, "r")
+    import mujoco
+
+    d = mujoco.MjData(robot.model)
+    d.qpos[:] = placed.qpos
+    mujoco.mj_kinematics(robot.model, d)
+    feet = {}
+    for s in "lr":
+        t = np.eye(4)
+        sid = robot.model.site(f"{s}_sole").id
+        t[:3, :3], t[:3, 3] = d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid]
+        feet[s] = t
+    from robots.execution import relative_swing
+
+    want, _ = relative_swing(feet, "r")
+    got = _foot(kin, q)
+    assert np.abs(got - want).max() < 1e-6, np.abs(got - want).max()
+    assert execute  # the execution module measures with the same frame
+
+
+def test_known_answer_between_two_training_points(robot, kin, kick):
+    """Target: the foot of the manifold point halfway between two neighbouring training points
+    of the swing, where the foot moves fastest. No training point is within 2 mm of it; the
+    solver gets within 1 mm, on the manifold."""
+    demos, model = kick
+    q = torch.tensor(demos.original[::3])
+    feet = swing_pose(kin, q)[0]
+    i = int((feet[1:] - feet[:-1]).norm(dim=1).argmax())
+    mid = torchmanifold.Projection(model)(0.5 * (q[i] + q[i + 1])[None]).points[0]
+    target = _foot(kin, mid)
+    anchors_err = (swing_pose(kin, model.anchors)[0] - torch.tensor(target)).norm(dim=1)
+    assert anchors_err.min() > 2e-3, anchors_err.min()
+    cfg = TaskGoalConfig(static_check=False)
+    r = solve_task_goal(robot, model, target, config=cfg, kinematics=kin)
+    assert r.status == "ok", r.message
+    assert r.error < 1e-3, r.error_mm
+    np.testing.assert_allclose(r.swing_position, _foot(kin, r.q), atol=1e-12)
+    assert r.error == pytest.approx(np.linalg.norm(r.swing_position - target))
+    # on the manifold: projecting the goal does not move it
+    back = torchmanifold.Projection(model)(torch.tensor(r.q)[None]).points[0].numpy()
+    assert np.abs(back - r.q).max() < 1e-4, np.abs(back - r.q).max()
+
+
+def test_demonstration_end_is_a_static_goal(robot, evaluator, kin, kick):
+    demos, model = kick
+    target = _foot(kin, demos.goal)
+    r = solve_task_goal(
+        robot, model, target, end_support="right", evaluator=evaluator, kinematics=kin
+    )
+    assert r.success, r.message
+    assert r.error < 1e-3 and r.support == "right"
+    check = evaluator.evaluate(r.q[None], r.q[None])
+    assert check.reasons == ["ok"] and check.support == ["right"]
+    assert r.raise_for_status() is r
+
+
+def test_target_off_the_manifold_is_unreachable(robot, evaluator, kin, kick):
+    demos, model = kick
+    target = _foot(kin, demos.goal) + np.array([0.05, 0.0, 0.0])  # 5 cm beyond the kick
+    r = solve_task_goal(robot, model, target, evaluator=evaluator, kinematics=kin)
+    assert r.status == "unreachable" and not r.success
+    assert re.fullmatch(r"unreachable: best error \d+\.\d mm", r.message), r.message
+    assert r.error > TaskGoalConfig().reach_tol
+    assert float(r.message.split()[3]) == pytest.approx(r.error_mm, abs=0.05)
+    with pytest.raises(UnreachableGoalError, match="unreachable") as e:
+        r.raise_for_status()
+    assert isinstance(e.value, robots.RobotError) and e.value.best_error == r.error
+
+
+def test_goal_in_the_wrong_support_phase_is_refused(robot, evaluator, kin, kick):
+    """The kick ends on one foot: asked to end in double support, the reached goal is refused."""
+    demos, model = kick
+    r = solve_task_goal(
+        robot, model, _foot(kin, demos.goal), end_support="double", evaluator=evaluator,
+        kinematics=kin,
+    )  # fmt: skip
+    assert r.status == "unstable", r.message
+    assert "wrong support" in r.message
+    with pytest.raises(UnstableGoalError):
+        r.raise_for_status()
+
+
+def test_same_input_same_result(robot, evaluator, kin, kick):
+    demos, model = kick
+    target = _foot(kin, demos.goal) + np.array([0.005, 0.0, 0.0])
+    a = solve_task_goal(robot, model, target, evaluator=evaluator, kinematics=kin)
+    b = solve_task_goal(robot, model, target, evaluator=evaluator, kinematics=kin)
+    np.testing.assert_array_equal(a.q, b.q)
+    assert (a.status, a.error) == (b.status, b.error)
+
+
+def test_bad_arguments(robot, kick):
+    _, model = kick
+    with pytest.raises(robots.InvalidConfigurationError, match="target"):
+        solve_task_goal(robot, model, [0.0, 0.1])
+    with pytest.raises(robots.InvalidConfigurationError, match="end_support"):
+        solve_task_goal(robot, model, [0.0, 0.08, 0.0], end_support="left foot")
+    for bad in ({"n_starts": 0}, {"reach_tol": -1.0}, {"tol": 1e-2, "reach_tol": 1e-3}):
+        with pytest.raises(robots.InvalidConfigurationError):
+            TaskGoalConfig(**bad)
