@@ -3,6 +3,7 @@ manifold, checks the goal statically, and says when a target is out of reach."""
 
 import re
 
+import mujoco
 import numpy as np
 import pytest
 import torch
@@ -10,6 +11,7 @@ import torch
 import robots
 import torchmanifold
 from robots import demonstrations
+from robots.execution import relative_swing
 from robots.task_goals import (
     TaskGoalConfig,
     UnreachableGoalError,
@@ -38,14 +40,11 @@ def _foot(kin, q):
 
 
 def test_swing_pose_matches_mujoco(robot, kin, kick):
-    """The differentiable stance-frame foot position equals the one measured in MuJoCo."""
-    from robots.execution import execute
-
+    """The differentiable stance-frame foot position equals the one the execution measures in
+    MuJoCo (same frame), for a configuration placed on the stance foot."""
     demos, _ = kick
     q = demos.goal
     placed = robot.place_on_foot(q, "r")
-    import mujoco
-
     d = mujoco.MjData(robot.model)
     d.qpos[:] = placed.qpos
     mujoco.mj_kinematics(robot.model, d)
@@ -55,12 +54,9 @@ def test_swing_pose_matches_mujoco(robot, kin, kick):
         sid = robot.model.site(f"{s}_sole").id
         t[:3, :3], t[:3, 3] = d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid]
         feet[s] = t
-    from robots.execution import relative_swing
-
     want, _ = relative_swing(feet, "r")
     got = _foot(kin, q)
     assert np.abs(got - want).max() < 1e-6, np.abs(got - want).max()
-    assert execute  # the execution module measures with the same frame
 
 
 def test_known_answer_between_two_training_points(robot, kin, kick):
