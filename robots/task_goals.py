@@ -356,7 +356,90 @@ def solve_task_goal(
     )
 
 
+class TaskSpaceGoal:
+    """A goal region in task space, for planners that take a goal with ``distance(q)``,
+    ``is_satisfied(q)`` and ``sample(gen)`` (OMPL's GoalRegion): every configuration whose swing
+    sole is within ``tolerance`` of the target.
+
+    ``distance`` is in metres of foot error, not radians; ``sample`` draws one of the goal
+    configurations the solver found and checked (on the manifold, statically stable, in the
+    task's support phase), so a planner that needs a configuration goal gets one.
+
+    Args:
+        robot: the humanoid.
+        target: (3,) swing-sole target in the stance frame [m].
+        samples: (S, 10) goal configurations to sample from [rad].
+        tolerance: foot error under which a configuration satisfies the goal [m].
+        stance: the stance foot, "l" or "r".
+        kinematics: optional :class:`Kinematics` to reuse.
+    """
+
+    def __init__(
+        self,
+        robot: Humanoid,
+        target,
+        samples,
+        tolerance: float = 3e-3,
+        stance: str = "r",
+        kinematics: Kinematics | None = None,
+    ) -> None:
+        if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
+            raise InvalidConfigurationError(
+                f"tolerance must be a number > 0 [m]; got {tolerance!r}"
+            )
+        if stance not in ("l", "r"):
+            raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
+        self.kinematics = kinematics or Kinematics(robot)
+        self.target = torch.tensor(np.asarray(target, dtype=float), dtype=self.kinematics.dtype)
+        if self.target.shape != (3,):
+            raise InvalidConfigurationError(f"target must have shape (3,); got {self.target.shape}")
+        self.samples = torch.as_tensor(
+            np.asarray(robot.check(np.atleast_2d(samples), "samples")), dtype=self.kinematics.dtype
+        )
+        self.tolerance = float(tolerance)
+        self.stance = stance
+
+    @classmethod
+    def from_result(
+        cls,
+        robot: Humanoid,
+        result: TaskGoalResult,
+        target,
+        tolerance: float | None = None,
+        kinematics: Kinematics | None = None,
+        stance: str = "r",
+    ) -> TaskSpaceGoal:
+        """The goal region of a solved target: samples are the candidates that passed (the
+        solved goal first); tolerance defaults to the larger of 3 mm and the solved error.
+
+        Raises:
+            UnreachableGoalError, UnstableGoalError: the result's status is not "ok".
+        """
+        result.raise_for_status()
+        ok = [i for i, s in enumerate(result.candidate_static) if s == "ok"]
+        samples = np.concatenate([result.q[None], result.candidates[ok]])
+        tol = max(3e-3, result.error) if tolerance is None else tolerance
+        return cls(robot, target, samples, tol, stance, kinematics)
+
+    def distance(self, q) -> torch.Tensor:
+        """Foot error |p(q) - target| of (B, 10) or (10,) configurations: (B,) [m]."""
+        q = torch.as_tensor(np.asarray(q, dtype=float), dtype=self.kinematics.dtype)
+        with torch.no_grad():
+            pos, _ = swing_pose(self.kinematics, q.reshape(-1, 10), self.stance)
+        return (pos - self.target).norm(dim=1)
+
+    def is_satisfied(self, q) -> torch.Tensor:
+        """(B,) bool: foot error at most the tolerance."""
+        return self.distance(q) <= self.tolerance
+
+    def sample(self, gen: torch.Generator | None = None) -> torch.Tensor:
+        """One goal configuration, drawn uniformly from the samples: (10,) [rad]."""
+        i = int(torch.randint(len(self.samples), (1,), generator=gen))
+        return self.samples[i].clone()
+
+
 __all__ = [
+    "TaskSpaceGoal",
     "TaskGoalConfig",
     "TaskGoalResult",
     "UnreachableGoalError",

@@ -14,6 +14,7 @@ from robots import demonstrations
 from robots.execution import relative_swing
 from robots.task_goals import (
     TaskGoalConfig,
+    TaskSpaceGoal,
     UnreachableGoalError,
     UnstableGoalError,
     solve_task_goal,
@@ -139,3 +140,22 @@ def test_bad_arguments(robot, kick):
     for bad in ({"n_starts": 0}, {"reach_tol": -1.0}, {"tol": 1e-2, "reach_tol": 1e-3}):
         with pytest.raises(robots.InvalidConfigurationError):
             TaskGoalConfig(**bad)
+
+
+def test_task_space_goal_region(robot, evaluator, kin, kick):
+    demos, model = kick
+    target = _foot(kin, demos.goal)
+    r = solve_task_goal(
+        robot, model, target, end_support="right", evaluator=evaluator, kinematics=kin
+    )
+    goal = TaskSpaceGoal.from_result(robot, r, target, kinematics=kin)
+    assert goal.is_satisfied(r.q).item() and goal.distance(r.q).item() == pytest.approx(r.error)
+    assert not goal.is_satisfied(demos.start).item()  # standing: the foot is 3 cm lower
+    gen = torch.Generator().manual_seed(0)
+    drawn = torch.stack([goal.sample(gen) for _ in range(5)])
+    assert goal.is_satisfied(drawn).all()
+    again = torch.stack([goal.sample(torch.Generator().manual_seed(0)) for _ in range(1)])
+    torch.testing.assert_close(again[0], drawn[0])
+    off = solve_task_goal(robot, model, target + [0.05, 0, 0], evaluator=evaluator, kinematics=kin)
+    with pytest.raises(UnreachableGoalError):
+        TaskSpaceGoal.from_result(robot, off, target + [0.05, 0, 0], kinematics=kin)
