@@ -149,11 +149,11 @@ def test_filmstrip_and_gif_from_the_physical_motion(robot, evaluator, tmp_path):
         pytest.skip(str(e))
     try:
         frames = render_execution(
-            robot, r, tmp_path / "s.png", tmp_path / "s.gif", n_frames=3, renderer=renderer
+            robot, r, tmp_path / "s.png", tmp_path / "s.gif", n_frames=3, fps=8, renderer=renderer
         )
     finally:
         renderer.close()
-    step = round(1 / (20.0 * r.trajectory.dt))
+    step = round(1 / (8 * r.trajectory.dt))  # every 25 control steps
     shown = list(range(0, len(r.qpos), step))
     assert len(frames) == len(shown) + (shown[-1] != len(r.qpos) - 1)
     assert iio.imread(tmp_path / "s.png").shape == (96, 3 * 96, 3)
