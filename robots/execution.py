@@ -262,6 +262,11 @@ def execute_trajectory(
 
     Returns:
         An :class:`ExecutionResult`; a motion that fails is a result, not an exception.
+
+    Raises:
+        InvalidConfigurationError: a target row has NaN or a joint outside its limits, or a bad
+            stance or task target.
+        RobotError: the trajectory's joints are not the robot's.
     """
     if stance not in ("l", "r"):
         raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
@@ -270,6 +275,9 @@ def execute_trajectory(
             f"trajectory joints {trajectory.joint_names} differ from the robot's "
             f"{robot.joint_names}"
         )
+    bad = [(k, v) for k, v in enumerate(robot.violations(trajectory.targets)) if v]
+    if bad:
+        raise InvalidConfigurationError(f"trajectory row {bad[0][0]}: {bad[0][1]}")
     if target is not None:
         target = np.asarray(target, dtype=float)
         if target.shape != (3,) or not np.isfinite(target).all():

@@ -108,6 +108,16 @@ def test_bad_path_is_rejected(robot):
         time_path(robot, robot.stand[None])  # a single vertex has no segment
 
 
+def test_bad_rows_of_a_loaded_trajectory_are_rejected(robot):
+    from dataclasses import replace
+
+    t = time_path(robot, _demo_path("step"))
+    rows = t.targets.copy()
+    rows[7, 0] = np.nan
+    with pytest.raises(robots.InvalidConfigurationError, match="row 7"):
+        execute_trajectory(robot, replace(t, targets=rows))
+
+
 def test_export_reloads_and_replays(robot, evaluator, tmp_path):
     for path in (_demo_path("kick"), _bad_kick(robot)):
         r = execute(robot, path, evaluator=evaluator)
