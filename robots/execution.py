@@ -116,10 +116,11 @@ class ExecutionResult:
     Attributes:
         valid: the whole motion, final hold included, passed every check.
         reason: "ok" or the evaluator's reason ("fell", "tilt", "gyro", "self-collision",
-            "ground contact other than the feet", "support lost", "did not settle").
+            "ground contact other than the feet", "support lost", "did not settle"), or
+            "wrong support: ..." when an ``end_support`` was asked for and not met.
         failed_segment: None if valid; else the first segment i (vertex i -> i + 1) by whose
             end the motion had failed, or ``n_segments`` when only the final hold failed
-            ("did not settle").
+            ("did not settle", "wrong support").
         failed_time: time of the end of that segment [s], or None.
         end_qpos: (nq,) physical MuJoCo position at the end.
         end_q: (10,) physical planning joints at the end [rad].
@@ -225,6 +226,7 @@ def execute(
     evaluator: RolloutEvaluator | None = None,
     target=None,
     stance: str = "r",
+    end_support: str | None = None,
 ) -> ExecutionResult:
     """Time a path and run it as one continuous motion (see :func:`execute_trajectory`).
 
@@ -237,8 +239,11 @@ def execute(
         target: optional (3,) swing-sole target in the stance frame [m].
         stance: the task's stance foot, "l" or "r" (all shipped tasks stand on the right),
             for the task-space error; the other foot is the swing foot.
+        end_support: optional support phase the motion must end in ("double", "left",
+            "right"), e.g. ``robots.demonstrations.TASKS[task].end_support``.
     """
-    return execute_trajectory(robot, time_path(robot, path, config), evaluator, target, stance)
+    traj = time_path(robot, path, config)
+    return execute_trajectory(robot, traj, evaluator, target, stance, end_support)
 
 
 def execute_trajectory(
@@ -247,6 +252,7 @@ def execute_trajectory(
     evaluator: RolloutEvaluator | None = None,
     target=None,
     stance: str = "r",
+    end_support: str | None = None,
 ) -> ExecutionResult:
     """Run a timed trajectory in MuJoCo from a static start and judge the whole motion.
 
@@ -259,6 +265,9 @@ def execute_trajectory(
         evaluator: whose thresholds judge the motion; default a fresh ``RolloutEvaluator``.
         target: optional (3,) swing-sole target in the stance frame [m].
         stance: the task's stance foot ("l" or "r") for ``swing_position`` and the error.
+        end_support: optional support phase the motion must end in; a motion that passes
+            every check but ends in another support gets the reason "wrong support: <got>
+            (the task ends in <wanted>)", blamed on the final hold.
 
     Returns:
         An :class:`ExecutionResult`; a motion that fails is a result, not an exception.
@@ -270,6 +279,10 @@ def execute_trajectory(
     """
     if stance not in ("l", "r"):
         raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
+    if end_support not in (None, "double", "left", "right"):
+        raise InvalidConfigurationError(
+            f"end_support must be 'double', 'left', 'right' or None; got {end_support!r}"
+        )
     if tuple(trajectory.joint_names) != tuple(robot.joint_names):
         raise RobotError(
             f"trajectory joints {trajectory.joint_names} differ from the robot's "
@@ -285,13 +298,13 @@ def execute_trajectory(
     own = evaluator is None
     ev = evaluator or RolloutEvaluator(robot, RolloutConfig(nthread=1))
     try:
-        return _run(robot, trajectory, ev, target, stance)
+        return _run(robot, trajectory, ev, target, stance, end_support)
     finally:
         if own:
             ev.close()
 
 
-def _run(robot, traj: TimedTrajectory, ev: RolloutEvaluator, target, stance) -> ExecutionResult:
+def _run(robot, traj: TimedTrajectory, ev, target, stance, end_support) -> ExecutionResult:
     m = robot.model
     q0 = traj.targets[0, robot.planning_index]
     placed = robot.place_on_foot(q0)
@@ -305,7 +318,10 @@ def _run(robot, traj: TimedTrajectory, ev: RolloutEvaluator, target, stance) -> 
     state, sens = mj_rollout.rollout(m, d, init[None], ctrl[None])  # (1, S, nstate)
     reason, support, tilt, gyro = ev._judge(state, sens)[0]
     failed_segment = failed_time = None
-    if reason != "ok":
+    if reason == "ok" and end_support is not None and support != end_support:
+        reason = f"wrong support: {support} (the task ends in {end_support})"
+        failed_segment, failed_time = traj.n_segments, traj.duration
+    elif reason != "ok":
         failed_segment, failed_time = traj.n_segments, traj.duration
         # segment i ends at row vertex_steps[i + 1], i.e. after that many control steps
         ends = np.round(traj.vertex_times[1:] / traj.dt).astype(int)

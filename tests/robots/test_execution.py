@@ -70,6 +70,17 @@ def test_unsettled_end_is_blamed_on_the_hold(robot, evaluator):
     assert r.failed_segment == len(path) - 1  # n_segments: the final hold
 
 
+def test_wrong_end_support_is_reported(robot, evaluator):
+    """The kick ends on the right foot: asked for double support, it fails on the hold."""
+    path = _demo_path("kick")
+    ok = execute(robot, path, evaluator=evaluator, end_support="right")
+    assert ok.valid, ok.reason
+    r = execute(robot, path, evaluator=evaluator, end_support="double")
+    assert not r.valid and r.reason.startswith("wrong support: right"), r.reason
+    assert r.failed_segment == len(path) - 1
+    np.testing.assert_array_equal(r.qpos, ok.qpos)  # the same motion, judged differently
+
+
 def test_timing_respects_speed_and_minimum(robot, evaluator):
     path = _demo_path("kick")
     cfg = ExecutionConfig(speed_fraction=0.4, min_segment_time=0.08, hold_time=0.3)
