@@ -6,7 +6,7 @@ setup:
 	bash scripts/bootstrap.sh
 
 run: setup
-	$(PY) -m robots.experiment $(ARGS)
+	$(PY) -m robots.experiments $(ARGS)
 
 test: setup
 	$(PY) -m ruff check .

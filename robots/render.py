@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from .exceptions import RenderError
-from .khr2hv import Humanoid
+from .sim import Robot
 
 
 class Renderer:
@@ -19,7 +19,7 @@ class Renderer:
     set. Without EGL (Debian: libegl1 libgl1-mesa-dri) construction raises :class:`RenderError`.
 
     Args:
-        robot: the humanoid.
+        robot: the robot.
         width: image width [px].
         height: image height [px].
         distance: camera distance from the torso [m].
@@ -29,7 +29,7 @@ class Renderer:
 
     def __init__(
         self,
-        robot: Humanoid,
+        robot: Robot,
         width: int = 320,
         height: int = 320,
         distance: float = 0.75,
@@ -69,12 +69,12 @@ class Renderer:
         self._renderer.update_scene(d, self._cam)
         return self._renderer.render().copy()
 
-    def configuration(self, q: np.ndarray, stance: str = "auto") -> np.ndarray:
-        """Render a (10,) planning configuration placed on its stance foot: (H, W, 3) uint8."""
+    def configuration(self, q: np.ndarray, stance="auto") -> np.ndarray:
+        """Render a (dim,) planning configuration placed on its stance foot: (H, W, 3) uint8."""
         return self.frame(self.robot.place_on_foot(q, stance).qpos)
 
-    def path_frames(self, path: np.ndarray, stance: str = "l") -> list[np.ndarray]:
-        """Render each configuration of a (T, 10) path, all placed on the same stance foot so
+    def path_frames(self, path: np.ndarray, stance="l") -> list[np.ndarray]:
+        """Render each configuration of a (T, dim) path, all placed on the same stance foot so
         the camera stays put."""
         frames = []
         for q in np.asarray(path, dtype=float):
@@ -106,15 +106,15 @@ def save_gif(frames: list[np.ndarray], path: str | Path, fps: float = 10.0) -> P
 
 
 def render_path(
-    robot: Humanoid,
+    robot: Robot,
     path: np.ndarray,
     filmstrip_png: str | Path | None = None,
     gif: str | Path | None = None,
     n_frames: int = 6,
-    stance: str = "l",
+    stance="l",
     renderer: Renderer | None = None,
 ) -> list[np.ndarray]:
-    """Render a (T, 10) path to a filmstrip PNG and/or a GIF, like the paper's Figure 3.
+    """Render a (T, dim) path to a filmstrip PNG and/or a GIF, like the paper's Figure 3.
 
     Returns:
         The rendered frames.

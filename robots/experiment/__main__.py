@@ -1,5 +1,5 @@
-"""`python -m robots.experiment`: the README's main job, the Table 1 reproduction."""
+"""`python -m robots.experiment`: an alias of `python -m robots.experiments`."""
 
-from .cli import main
+from ..experiments.cli import main
 
 main()

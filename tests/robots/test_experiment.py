@@ -6,8 +6,8 @@ import json
 import pytest
 
 from robots import RobotError
-from robots.experiment import ExperimentConfig, prepare_task, table_markdown
-from robots.experiment.cli import main, parse
+from robots.experiments import ExperimentConfig, prepare_task, table_markdown
+from robots.experiments.cli import main, parse
 
 
 def test_reduced_run_end_to_end(tmp_path, capsys):

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from robots.experiment.cli import main
+from robots.experiments.cli import main
 
 
 @pytest.mark.slow

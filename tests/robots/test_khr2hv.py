@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from robots import InvalidConfigurationError, leg_pose
+from robots import InvalidConfigurationError, Support, leg_pose
 
 
 def test_joints_and_planning_order(robot):
@@ -45,14 +45,14 @@ def test_stand_is_double_support(robot):
 def test_auto_stance_picks_the_lower_foot(robot):
     lift_left = np.array(leg_pose(0.6, 1.2, -0.06, "l") + leg_pose(0.35, 0.7, 0.06, "r"))
     placed = robot.place_on_foot(lift_left)
-    assert placed.stance == "r" and placed.other_sole_z > 0.005
+    assert placed.stance == Support.RIGHT and placed.other_sole_z > 0.005
 
 
 def test_leg_pose_keeps_feet_flat(robot):
     k = robot.place_on_foot(
         np.array(leg_pose(0.5, 0.9, 0.1, "l") + leg_pose(0.2, 0.4, 0.1, "r")), "l"
     )
-    assert k.stance == "l"
+    assert k.stance == Support.LEFT
 
 
 @pytest.mark.parametrize(
@@ -73,6 +73,6 @@ def test_check_rejects_bad_configurations(robot, q, pattern):
 
 def test_bad_stance(robot):
     with pytest.raises(
-        InvalidConfigurationError, match="stance must be 'l', 'r' or 'auto'; got 'x'"
+        InvalidConfigurationError, match="stance must be 'left'/'l', 'right'/'r' or 'auto'; got 'x'"
     ):
         robot.place_on_foot(robot.stand, "x")

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from robots import Kinematics
-from robots._pk_compat import build_chain, build_chain_unpatched
 from robots.khr2hv import ASSETS
+from robots.sim._pk_compat import build_chain, build_chain_unpatched
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +66,7 @@ def test_support_margin_sign(robot, kin):
 
 
 def test_compat_fix_still_needed():
-    """If this fails, pytorch-kinematics parses mujoco 4 hinges itself: drop robots/_pk_compat."""
+    """If this fails, pytorch-kinematics parses mujoco 4 hinges itself: drop sim/_pk_compat."""
     xml = (ASSETS / "khr2hv.xml").read_text()
     with pytest.raises(KeyError):
         build_chain_unpatched(xml, body="torso")

@@ -106,9 +106,12 @@ def test_velocity_clamp_limits_large_steps(robot):
 
 
 def test_servo_targets_reach():
-    from robots.servo import servo_targets
+    from robots.khr2hv import MAX_SPEED, P_GAIN
+    from robots.sim import servo_targets
 
-    t = servo_targets(np.zeros((1, 1)), np.full((1, 1), 2.0), 40, 0.005)[0, :, 0]
+    t = servo_targets(np.zeros((1, 1)), np.full((1, 1), 2.0), 40, 0.005, 0, MAX_SPEED, P_GAIN)[
+        0, :, 0
+    ]
     assert t[0] == pytest.approx(7.48 * (0.005 + 0.1))
     assert t[-1] == 2.0 and (np.diff(t) >= 0).all()
 

@@ -4,16 +4,18 @@
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.005" integrator="implicitfast" cone="elliptic"/>
   <default>
-    <joint armature="0.002" damping="0.02" frictionloss="0.01"/>
-    <position kp="20" kv="2" forcerange="-2 2" inheritrange="1"/>
-    <geom type="box" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" solref="0.01 1" rgba="0.75 0.75 0.8 1"/>
-    <site group="4"/>
-    <default class="visual">
-      <geom contype="0" conaffinity="0" group="1" rgba="0.3 0.3 0.35 1"/>
+    <default class="khr2hv">
+      <joint armature="0.002" damping="0.02" frictionloss="0.01"/>
+      <position kp="20" kv="2" forcerange="-2 2" inheritrange="1"/>
+      <geom type="box" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" solref="0.01 1" rgba="0.75 0.75 0.8 1"/>
+      <site group="4"/>
+      <default class="visual">
+        <geom contype="0" conaffinity="0" group="1" rgba="0.3 0.3 0.35 1"/>
+      </default>
     </default>
   </default>
   <worldbody>
-    <body name="torso" pos="0 0 0.2094">
+    <body name="torso" pos="0 0 0.2094" childclass="khr2hv">
       <freejoint name="root"/>
       <site name="imu" pos="0 0 0" size="0.005"/>
       <inertial pos="0.002944 0 0.038" mass="0.52" fullinertia="0.000973016 0.000994242 0.00088622 -1.50411e-07 0.000138619 -1.94996e-07"/>
@@ -127,23 +129,23 @@
     <exclude body1="r_shank" body2="r_foot"/>
   </contact>
   <actuator>
-    <position name="l_hip_roll" joint="l_hip_roll"/>
-    <position name="l_hip_pitch" joint="l_hip_pitch"/>
-    <position name="l_knee" joint="l_knee"/>
-    <position name="l_ankle_pitch" joint="l_ankle_pitch"/>
-    <position name="l_ankle_roll" joint="l_ankle_roll"/>
-    <position name="r_hip_roll" joint="r_hip_roll"/>
-    <position name="r_hip_pitch" joint="r_hip_pitch"/>
-    <position name="r_knee" joint="r_knee"/>
-    <position name="r_ankle_pitch" joint="r_ankle_pitch"/>
-    <position name="r_ankle_roll" joint="r_ankle_roll"/>
-    <position name="l_shoulder_pitch" joint="l_shoulder_pitch"/>
-    <position name="l_shoulder_roll" joint="l_shoulder_roll"/>
-    <position name="l_elbow" joint="l_elbow"/>
-    <position name="r_shoulder_pitch" joint="r_shoulder_pitch"/>
-    <position name="r_shoulder_roll" joint="r_shoulder_roll"/>
-    <position name="r_elbow" joint="r_elbow"/>
-    <position name="head_yaw" joint="head_yaw"/>
+    <position name="l_hip_roll" joint="l_hip_roll" class="khr2hv"/>
+    <position name="l_hip_pitch" joint="l_hip_pitch" class="khr2hv"/>
+    <position name="l_knee" joint="l_knee" class="khr2hv"/>
+    <position name="l_ankle_pitch" joint="l_ankle_pitch" class="khr2hv"/>
+    <position name="l_ankle_roll" joint="l_ankle_roll" class="khr2hv"/>
+    <position name="r_hip_roll" joint="r_hip_roll" class="khr2hv"/>
+    <position name="r_hip_pitch" joint="r_hip_pitch" class="khr2hv"/>
+    <position name="r_knee" joint="r_knee" class="khr2hv"/>
+    <position name="r_ankle_pitch" joint="r_ankle_pitch" class="khr2hv"/>
+    <position name="r_ankle_roll" joint="r_ankle_roll" class="khr2hv"/>
+    <position name="l_shoulder_pitch" joint="l_shoulder_pitch" class="khr2hv"/>
+    <position name="l_shoulder_roll" joint="l_shoulder_roll" class="khr2hv"/>
+    <position name="l_elbow" joint="l_elbow" class="khr2hv"/>
+    <position name="r_shoulder_pitch" joint="r_shoulder_pitch" class="khr2hv"/>
+    <position name="r_shoulder_roll" joint="r_shoulder_roll" class="khr2hv"/>
+    <position name="r_elbow" joint="r_elbow" class="khr2hv"/>
+    <position name="head_yaw" joint="head_yaw" class="khr2hv"/>
   </actuator>
   <sensor>
     <gyro name="gyro" site="imu"/>
@@ -157,5 +159,6 @@
   </sensor>
   <keyframe>
     <key name="home" qpos="0 0 0.2094 1 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0" ctrl="0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0"/>
+    <key name="stand" qpos="-0.01304003 -0.04495613 0.2014296 1 0 0 0 -0.06 0.35 -0.7 -0.35 0.06 0.06 -0.35 0.7 0.35 -0.06 0.0 0.0 0.0 0.0 0.0 0.0 0.0" ctrl="-0.06 0.35 -0.7 -0.35 0.06 0.06 -0.35 0.7 0.35 -0.06 0.0 0.0 0.0 0.0 0.0 0.0 0.0"/>
   </keyframe>
 </mujoco>

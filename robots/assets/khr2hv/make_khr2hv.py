@@ -201,6 +201,24 @@ JOINTS = (
 )
 
 
+def leg_pose(hip_flex: float, knee_flex: float, hip_roll: float, side: str) -> list[float]:
+    """One leg's joints with the foot parallel to the torso (robots.khr2hv.leg_pose)."""
+    s = 1.0 if side == "l" else -1.0
+    hip, knee = s * hip_flex, -s * knee_flex
+    return [hip_roll, hip, knee, hip + knee, -hip_roll]
+
+
+# the standing pose: a slight crouch, legs abducted 0.06 rad (the soles are 5 mm apart at q = 0)
+STAND = leg_pose(0.35, 0.7, -0.06, "l") + leg_pose(0.35, 0.7, 0.06, "r") + [0.0] * 7
+# the torso placed with the left sole flat at the origin (Robot.place_on_foot(stand, "l"))
+STAND_BASE = (-0.01304003, -0.04495613, 0.2014296, 1, 0, 0, 0)
+
+
+def r(v) -> str:
+    """Exact decimal round trip (repr) of each float."""
+    return " ".join(repr(float(x)) for x in v)
+
+
 def model_xml() -> str:
     torso = inertial("torso", "l", "      ") + boxes("torso", "", "      ")
     head = (
@@ -210,7 +228,7 @@ def model_xml() -> str:
         + boxes("head", "", "        ")
         + "      </body>\n"
     )
-    acts = "".join(f'    <position name="{j}" joint="{j}"/>\n' for j in JOINTS)
+    acts = "".join(f'    <position name="{j}" joint="{j}" class="khr2hv"/>\n' for j in JOINTS)
     excl = "".join(
         f'    <exclude body1="torso" body2="{s}_thigh"/>\n    <exclude body1="{s}_shank" body2="{s}_foot"/>\n'
         for s in "lr"
@@ -221,16 +239,18 @@ def model_xml() -> str:
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.005" integrator="implicitfast" cone="elliptic"/>
   <default>
-    <joint armature="0.002" damping="0.02" frictionloss="0.01"/>
-    <position kp="20" kv="2" forcerange="-2 2" inheritrange="1"/>
-    <geom type="box" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" solref="0.01 1" rgba="0.75 0.75 0.8 1"/>
-    <site group="4"/>
-    <default class="visual">
-      <geom contype="0" conaffinity="0" group="1" rgba="0.3 0.3 0.35 1"/>
+    <default class="khr2hv">
+      <joint armature="0.002" damping="0.02" frictionloss="0.01"/>
+      <position kp="20" kv="2" forcerange="-2 2" inheritrange="1"/>
+      <geom type="box" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" solref="0.01 1" rgba="0.75 0.75 0.8 1"/>
+      <site group="4"/>
+      <default class="visual">
+        <geom contype="0" conaffinity="0" group="1" rgba="0.3 0.3 0.35 1"/>
+      </default>
     </default>
   </default>
   <worldbody>
-    <body name="torso" pos="0 0 0.2094">
+    <body name="torso" pos="0 0 0.2094" childclass="khr2hv">
       <freejoint name="root"/>
       <site name="imu" pos="0 0 0" size="0.005"/>
 {torso}{chain("l", LEG)}{chain("r", LEG)}{chain("l", ARM)}{chain("r", ARM)}{head}    </body>
@@ -251,6 +271,7 @@ def model_xml() -> str:
   </sensor>
   <keyframe>
     <key name="home" qpos="0 0 0.2094 1 0 0 0 {" ".join(["0"] * len(JOINTS))}" ctrl="{" ".join(["0"] * len(JOINTS))}"/>
+    <key name="stand" qpos="{f(STAND_BASE)} {r(STAND)}" ctrl="{r(STAND)}"/>
   </keyframe>
 </mujoco>
 """
@@ -269,7 +290,7 @@ SCENE = """<!-- Floor, light and floor-contact sensors around the KHR-2HV. -->
   </asset>
   <worldbody>
     <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>
-    <geom name="floor" type="plane" size="2 2 0.05" material="grid" friction="1 0.005 0.0001"/>
+    <geom name="floor" type="plane" size="2 2 0.05" material="grid" condim="3" friction="1 0.005 0.0001" solref="0.01 1" rgba="0.75 0.75 0.8 1"/>
   </worldbody>
   <sensor>
     <contact name="l_foot_floor" geom1="l_sole_g" geom2="floor" data="found force" reduce="netforce"/>

@@ -11,7 +11,7 @@
   </asset>
   <worldbody>
     <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>
-    <geom name="floor" type="plane" size="2 2 0.05" material="grid" friction="1 0.005 0.0001"/>
+    <geom name="floor" type="plane" size="2 2 0.05" material="grid" condim="3" friction="1 0.005 0.0001" solref="0.01 1" rgba="0.75 0.75 0.8 1"/>
   </worldbody>
   <sensor>
     <contact name="l_foot_floor" geom1="l_sole_g" geom2="floor" data="found force" reduce="netforce"/>

@@ -1,4 +1,4 @@
-"""`mrrt-table1` / `python -m robots.experiment`: reproduce the paper's Table 1."""
+"""`mrrt-table1` / `python -m robots.experiments`: reproduce the paper's Table 1."""
 
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ def parse(argv: list[str] | None = None) -> ExperimentConfig:
 
 def main(argv: list[str] | None = None) -> None:
     from .report import write
-    from .run import run
+    from .table1 import run
 
     cfg = parse(argv)
     print(

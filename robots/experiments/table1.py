@@ -16,18 +16,12 @@ import torch
 from tqdm.auto import tqdm
 
 import torchmanifold
-from planners import (
-    RRT,
-    ManifoldRRT,
-    ManifoldRRTConfig,
-    PlanningProblem,
-    RRTConfig,
-    neighbour_step_size,
-)
+from planners import PlanningProblem, neighbour_step_size
 
 from ..demonstrations import load as load_demos
 from ..khr2hv import load as load_robot
-from ..rollout import RolloutEvaluator
+from ..sim import RolloutEvaluator
+from . import backends
 from .config import ExperimentConfig
 
 
@@ -39,8 +33,8 @@ class TaskSetup:
         task: task name.
         checkpoint: path of the trained manifold.
         step_size: dx, the mean geodesic distance between neighbouring training points [rad].
-        start, goal: (10,) the original demonstration's first and last point.
-        lower, upper: (10,) sampling box.
+        start, goal: (dim,) the original demonstration's first and last point.
+        lower, upper: (dim,) sampling box.
         tolerance: goal tolerance [rad].
         training: summary of the LSML training (or of the cached one).
     """
@@ -132,27 +126,7 @@ def run_trial(setup: TaskSetup, planner: str, trial: int, cfg: ExperimentConfig)
         names=_WORKER["robot"].planning_joints,
     )
     seed = cfg.seed + trial
-    if planner == "cRRT":
-        rc = RRTConfig(
-            step_size=setup.step_size,
-            goal_bias=cfg.goal_bias,
-            max_iterations=cfg.max_iterations,
-            norm=cfg.crrt_norm,
-            seed=seed,
-        )
-        result = RRT(problem, ev, rc).solve()
-    else:
-        models = _WORKER["models"]
-        if setup.checkpoint not in models:
-            models[setup.checkpoint] = torchmanifold.load(setup.checkpoint)
-        mc = ManifoldRRTConfig(
-            step_size=setup.step_size,
-            goal_bias=cfg.goal_bias,
-            max_iterations=cfg.max_iterations,
-            seed=seed,
-            manifold_tolerance=0.05,
-        )
-        result = ManifoldRRT(problem, ev, models[setup.checkpoint], mc).solve()
+    result = backends.get(planner)(problem, ev, setup, cfg, seed, _WORKER["models"])
     m = result.metrics
     return {
         "task": setup.task,
@@ -192,7 +166,7 @@ def run(cfg: ExperimentConfig, progress: bool = True) -> dict:
         (setups[task], planner, trial)
         for task in cfg.tasks
         for trial in range(cfg.trials)
-        for planner in ("cRRT", "mRRT")
+        for planner in cfg.planners
     ]
     records = []
     bar = tqdm(total=len(jobs), desc="trials", disable=not progress)

@@ -8,7 +8,7 @@ from pathlib import Path
 from torchmanifold import LSMLConfig
 
 from ..exceptions import RobotError
-from ..rollout import RolloutConfig
+from ..sim import RolloutConfig
 
 PAPER_TABLE1 = {  # seed Table 1: averages over 10 trials
     "path_length": {"step": (40.9, 38.0), "kick": (52.5, 49.4), "backstep": (47.2, 37.5)},
@@ -46,6 +46,10 @@ class ExperimentConfig:
         bound_floor: least widening per side [rad].
         crrt_norm: norm of cRRT's metric; 2 makes a cRRT step of dx as long as mRRT's
             geodesic step of dx (the paper's L1 metric is norm=1).
+        manifold_tolerance: mRRT's start and goal must lie within this distance of the learned
+            manifold (``ManifoldRRTConfig.manifold_tolerance``) [rad].
+        planners: planners to run, names in the registry ``robots.experiments.backends``
+            (the report compares "cRRT" with "mRRT").
         workers: parallel processes running trials.
         render: render one mRRT path per task as a filmstrip and a GIF.
         out: results folder.
@@ -62,6 +66,8 @@ class ExperimentConfig:
     bound_margin: float = 0.5
     bound_floor: float = 0.1
     crrt_norm: int = 2
+    manifold_tolerance: float = 0.05
+    planners: tuple[str, ...] = ("cRRT", "mRRT")
     workers: int = 2
     render: bool = True
     out: Path = Path("results/table1")
@@ -80,6 +86,12 @@ class ExperimentConfig:
                 raise RobotError(f"{name} must be an integer >= 1; got {v!r}")
         if not 0 <= self.goal_bias <= 1:
             raise RobotError(f"goal_bias must be in [0, 1]; got {self.goal_bias!r}")
-        for name in ("tolerance_steps", "bound_margin", "bound_floor"):
+        from .backends import get
+
+        if not self.planners:
+            raise RobotError("planners must name at least one planner")
+        for p in self.planners:
+            get(p)  # an unknown name is an error here, before any work
+        for name in ("tolerance_steps", "bound_margin", "bound_floor", "manifold_tolerance"):
             if not getattr(self, name) > 0:
                 raise RobotError(f"{name} must be > 0; got {getattr(self, name)!r}")

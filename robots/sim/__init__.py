@@ -1,0 +1,35 @@
+"""Robot-agnostic simulation: a model handle for any floating-base MJCF (:class:`Robot` from a
+:class:`RobotSpec`), rollout evaluation, kinematics, leg IK and the servo model.
+
+Nothing here knows a particular robot: every fact comes from the ``MjModel`` or the spec's names
+(``tests/test_boundaries.py`` imports this package with ``robots.khr2hv`` blocked).
+"""
+
+from .ik import LegIK
+from .kinematics import Kinematics
+from .model import FootSpec, PlacementResult, Robot, RobotSpec
+from .rollout import FULL, RolloutConfig, RolloutEvaluator, RolloutResult, state_offset
+from .servo import StepResponse, servo_targets, step_response
+from .support import SIDES, SUPPORT, BySide, Support, SupportThresholds
+
+__all__ = [
+    "Robot",
+    "RobotSpec",
+    "FootSpec",
+    "PlacementResult",
+    "Support",
+    "SupportThresholds",
+    "SUPPORT",
+    "SIDES",
+    "BySide",
+    "RolloutConfig",
+    "RolloutEvaluator",
+    "RolloutResult",
+    "FULL",
+    "state_offset",
+    "Kinematics",
+    "LegIK",
+    "servo_targets",
+    "step_response",
+    "StepResponse",
+]
