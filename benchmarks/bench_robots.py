@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 import robots
-from robots.rollout import FULL
+from robots.sim import FULL
 
 
 def main() -> None:
@@ -23,8 +23,8 @@ def main() -> None:
     cfg = robots.RolloutConfig(motion_time=0.25, settle_time=0.005)
     rng = np.random.default_rng(0)
     n = 256
-    qf = robot.stand + rng.uniform(-0.03, 0.03, (n, 10))
-    qt = qf + rng.uniform(-0.1, 0.1, (n, 10))
+    qf = robot.stand + rng.uniform(-0.03, 0.03, (n, robot.dim))
+    qt = qf + rng.uniform(-0.1, 0.1, (n, robot.dim))
     m = robot.model
     d = mujoco.MjData(m)
     nstep = int(round(0.255 / m.opt.timestep))

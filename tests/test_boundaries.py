@@ -1,8 +1,11 @@
-"""Package boundaries: torchmanifold stands alone, and every exported name exists."""
+"""Package boundaries: torchmanifold stands alone, robots.sim knows no particular robot, and
+every exported name exists."""
 
 import importlib
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -32,7 +35,51 @@ def test_imports_with_higher_packages_blocked(package, blocked):
     assert out.stdout.strip() == "ok"
 
 
-@pytest.mark.parametrize("package", ["torchmanifold", "planners", "robots"])
+SIM_ALONE = """
+import sys, types
+import robots.exceptions  # noqa: the package's __init__ (which imports the KHR-2HV) runs first
+pkg = types.ModuleType("robots")
+pkg.__path__ = [{path!r}]
+for name in list(sys.modules):
+    if name == "robots" or name.startswith("robots."):
+        del sys.modules[name]
+sys.modules["robots"] = pkg
+for name in ("robots.khr2hv", "robots.demonstrations", "robots.experiments", "robots.experiment",
+             "robots.render", "planners", "torchmanifold"):
+    sys.modules[name] = None
+import robots.sim
+robot_modules = sorted(n for n in sys.modules if n.startswith("robots.") and sys.modules[n])
+print(robot_modules)
+"""
+
+
+def test_sim_imports_without_any_robot():
+    """robots.sim imports with robots.khr2hv (and everything above sim) blocked."""
+    path = str(Path(__file__).resolve().parents[1] / "robots")
+    out = subprocess.run(
+        [sys.executable, "-c", SIM_ALONE.format(path=path)], capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    loaded = eval(out.stdout.strip())  # noqa: S307 (our own subprocess's list of names)
+    assert all(n.startswith("robots.sim") or n == "robots.exceptions" for n in loaded), loaded
+
+
+def test_sim_names_no_robot():
+    """No KHR-2HV name, number or body appears in robots/sim: robots come in as a RobotSpec."""
+    words = (
+        r"khr|humanoid|webots|torso|hip|knee|ankle|shoulder|elbow|\bl_sole|\br_sole|7\.48"
+        r"|(?<![\d.])1[07](?![\d.])"  # the KHR-2HV's 10 planning and 17 actuated joints
+    )
+    sim = Path(__file__).resolve().parents[1] / "robots" / "sim"
+    hits = []
+    for src in sorted(sim.glob("*.py")):
+        for i, line in enumerate(src.read_text().splitlines(), 1):
+            if re.search(words, line, re.IGNORECASE):
+                hits.append(f"{src.name}:{i}: {line.strip()}")
+    assert hits == []
+
+
+@pytest.mark.parametrize("package", ["torchmanifold", "planners", "robots", "robots.sim"])
 def test_all_names_exist(package):
     mod = importlib.import_module(package)
     missing = [n for n in mod.__all__ if not hasattr(mod, n)]

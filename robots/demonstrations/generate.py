@@ -33,21 +33,21 @@ def generate(
     consecutive transition and the motion ends in the task's support phase.
 
     Raises:
-        RuntimeError: the original fails its own check, or too few perturbations pass in
+        RobotError: the original fails its own check, or too few perturbations pass in
             ``MAX_TRIES`` tries.
     """
     ev = evaluator or RolloutEvaluator(robot)
     original = play(robot, task)
     verdict = check(ev, original)
     if not (verdict.valid and verdict.end_support == task.end_support):
-        raise RuntimeError(
+        raise RobotError(
             f"the original {task.name} demonstration fails its check: {verdict.end_support}"
         )
     rng = np.random.default_rng(seed)
     kept, rejected, tries = [original], [], 0
     while len(kept) < 1 + n_perturbed:
         if tries >= MAX_TRIES:
-            raise RuntimeError(
+            raise RobotError(
                 f"only {len(kept) - 1} of {n_perturbed} perturbed {task.name} instances passed"
             )
         tries += 1

@@ -2,7 +2,7 @@
 :class:`RobotSpec`), rollout evaluation, kinematics, leg IK and the servo model.
 
 Nothing here knows a particular robot: every fact comes from the ``MjModel`` or the spec's names
-(``tests/test_boundaries.py`` imports this package with ``robots.khr2hv`` blocked).
+(``tests/test_boundaries.py`` imports this package with every robot package blocked).
 """
 
 from .ik import LegIK

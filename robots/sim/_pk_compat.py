@@ -26,3 +26,31 @@ def build_chain(xml: str, body: str):
         return pk.build_chain_from_mjcf(xml, body=body)
     finally:
         pk_mjcf.JOINT_TYPE_MAP = original
+
+
+def build_chain_from_model(model, body: str):
+    """Build a ``pk.Chain`` rooted at ``body`` from a compiled ``MjModel`` (the model a robot
+    loaded, not a file parsed again), with the enum fix.
+
+    This is ``pytorch_kinematics.mjcf.build_chain_from_mjcf`` without its first line, which
+    compiles an MJCF string: the rest of it reads only the ``MjModel``.
+    """
+    import pytorch_kinematics.chain as pk_chain
+    import pytorch_kinematics.frame as pk_frame
+    import pytorch_kinematics.transforms as pk_tf
+
+    root_body = model.body(body)
+    root = pk_frame.Frame(
+        root_body.name,
+        link=pk_frame.Link(
+            root_body.name, offset=pk_tf.Transform3d(rot=root_body.quat, pos=root_body.pos)
+        ),
+        joint=pk_frame.Joint(),
+    )
+    original = pk_mjcf.JOINT_TYPE_MAP
+    pk_mjcf.JOINT_TYPE_MAP = {int(k): v for k, v in original.items()}
+    try:
+        pk_mjcf._build_chain_recurse(model, root, root_body)
+    finally:
+        pk_mjcf.JOINT_TYPE_MAP = original
+    return pk_chain.Chain(root)

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import torch
 
 from ..exceptions import InvalidConfigurationError
-from ._pk_compat import build_chain
+from ._pk_compat import build_chain_from_model
 from .model import Robot
 from .support import SIDES, BySide, Support
 
@@ -24,9 +23,9 @@ def _yaw_only(r: torch.Tensor) -> torch.Tensor:
 class Kinematics:
     """Forward kinematics of a robot from the MJCF it was loaded from, in float64 torch.
 
-    The chain is parsed from ``robot.scene``, the very file the robot's ``MjModel`` was compiled
-    from (flattened by ``MjSpec``), so a modified or second MJCF gets its own kinematics. Sole
-    rectangles are the sole geoms' half-sizes in the model.
+    The chain is built from ``robot.model``, the ``MjModel`` the robot loaded, so a modified or
+    second MJCF gets its own kinematics. Sole rectangles are the sole geoms' half-sizes in the
+    model.
 
     Frames are expressed in the root-body frame unless a stance is given, in which case the robot
     is placed as :meth:`robots.sim.Robot.place_on_foot` places it (stance sole flat at the
@@ -43,9 +42,8 @@ class Kinematics:
 
     def __init__(self, robot: Robot, dtype: torch.dtype = torch.float64) -> None:
         self.robot = robot
-        xml = mujoco.MjSpec.from_file(str(robot.scene)).to_xml()
         root_name = robot.spec.root_body
-        self.chain = build_chain(xml, body=root_name).to(dtype=dtype)
+        self.chain = build_chain_from_model(robot.model, root_name).to(dtype=dtype)
         self.dtype = dtype
         # the chain's root keeps the root body's pos as an offset: undo it
         root = self.chain.find_frame(root_name).link.offset.get_matrix()[0].to(dtype)

@@ -39,17 +39,17 @@ class RolloutConfig:
             to q_to at once, as the paper's P servos receive it (False).
         max_speed: the servos' velocity clamp, emulated by rate-limiting targets [rad/s];
             None: the robot's (``Robot.max_speed``).
-        fall_height: torso origin below this height means "fell" [m] (standing: 0.2 m).
-        fall_tilt_deg: torso tilt above this means "fell" [deg].
-        max_tilt_deg: torso tilt above this (but below a fall) means "tilt" [deg].
-        max_gyro: torso angular rate above this means "gyro" [rad/s].
+        fall_height: root body origin below this height means "fell" [m].
+        fall_tilt_deg: root body tilt above this means "fell" [deg].
+        max_tilt_deg: root body tilt above this (but below a fall) means "tilt" [deg].
+        max_gyro: root body angular rate above this means "gyro" [rad/s].
         support: the support thresholds; a sole whose touch sensor reads more than
             ``support.force`` is in contact.
         max_airborne_steps: consecutive 5 ms steps with neither sole in contact before
             "support lost".
         settle_speed: at the end, joint speeds (max abs) above this mean "did not settle"
             [rad/s].
-        settle_gyro: at the end, torso angular rate above this means "did not settle" [rad/s].
+        settle_gyro: at the end, root body angular rate above this means "did not settle" [rad/s].
         nthread: threads of ``mujoco.rollout`` for batches.
         max_steps: cap on (motion_time + settle_time) / timestep, so that a typo such as
             motion_time=1e5 is refused before it allocates gigabytes.
@@ -104,8 +104,8 @@ class RolloutResult:
             rejected inputs).
         end_q: (B, dim) planning configuration reached at the end.
         end_state: (B, nstate) full MuJoCo state at the end (mjSTATE_FULLPHYSICS).
-        max_tilt_deg: (B,) largest torso tilt during the rollout.
-        max_gyro: (B,) largest torso angular rate [rad/s].
+        max_tilt_deg: (B,) largest root body tilt during the rollout.
+        max_gyro: (B,) largest root body angular rate [rad/s].
         trajectory: (B, T, dim) planning joints at every step (if requested), else None.
         stances: B :class:`Support`: the foot each sample was placed on; with ``start_state``,
             the lower sole of that state.
@@ -321,7 +321,7 @@ class RolloutEvaluator:
             mujoco.mj_forward(m, d)
             final[k] = d.sensordata
         sens = np.concatenate([sens[:, 1:], final[:, None]], axis=1)  # sensors at each new state
-        torso_z = state[:, :, self._col_z]
+        root_z = state[:, :, self._col_z]
         tilt = np.degrees(np.arccos(np.clip(sens[:, :, s["up"]][..., 2], -1, 1)))
         gyro = np.linalg.norm(sens[:, :, s["gyro"]], axis=-1)
         lt, rt = sens[:, :, s["l_touch"]][..., 0], sens[:, :, s["r_touch"]][..., 0]
@@ -335,7 +335,7 @@ class RolloutEvaluator:
             touching = (lt[k] > force) | (rt[k] > force)
             airborne = _longest_run(~touching)
             sup = Support.of(bool(lt[k, -1] > force), bool(rt[k, -1] > force))
-            if torso_z[k].min() < cfg.fall_height or tilt[k].max() > cfg.fall_tilt_deg:
+            if root_z[k].min() < cfg.fall_height or tilt[k].max() > cfg.fall_tilt_deg:
                 reason = "fell"
             elif nonfoot[k].max() > 0:
                 reason = "ground contact other than the feet"

@@ -5,7 +5,7 @@ here, in :class:`SupportThresholds`:
 
 - kinematic (placement, kinematics): a sole is down when every corner of its rectangle lies
   within ``height`` of the floor (4 mm: recorded joints carry the servos' compliance, which tilts
-  a 10 cm sole by a degree or two);
+  a sole by a degree or two);
 - dynamic (rollout): a sole is down when its touch sensor reads more than ``force`` of normal
   force (0.5 N, about 3 % of the robot's weight).
 """

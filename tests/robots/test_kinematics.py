@@ -66,10 +66,31 @@ def test_support_margin_sign(robot, kin):
 
 
 def test_compat_fix_still_needed():
-    """If this fails, pytorch-kinematics parses mujoco 4 hinges itself: drop sim/_pk_compat."""
+    """Under mujoco 4 the unpatched parser fails (if this fails, pytorch-kinematics parses
+    mujoco 4 hinges itself: drop sim/_pk_compat); under mujoco 3 it works."""
+    from packaging.version import Version
+
     xml = (ASSETS / "khr2hv.xml").read_text()
-    with pytest.raises(KeyError):
-        build_chain_unpatched(xml, body="torso")
+    if Version(mujoco.__version__) >= Version("4"):
+        with pytest.raises(KeyError):
+            build_chain_unpatched(xml, body="torso")
+    else:
+        assert len(build_chain_unpatched(xml, body="torso").get_joint_parameter_names()) == 17
+
+
+def test_dependency_range_is_what_the_tests_assume():
+    """pyproject must not allow a mujoco the tests were not written for (3.x lacks the contact
+    sensors of scene.xml, and the compat test above assumes 4)."""
+    from pathlib import Path
+
+    import tomllib
+    from packaging.requirements import Requirement
+
+    root = Path(__file__).resolve().parents[2]
+    deps = tomllib.loads((root / "pyproject.toml").read_text())["project"]["dependencies"]
+    req = next(Requirement(d) for d in deps if Requirement(d).name == "mujoco")
+    assert mujoco.__version__ in req.specifier
+    assert not req.specifier.contains("3.2.0") and not req.specifier.contains("5.0.0")
 
 
 def test_compat_fix_works_and_restores_the_map():

@@ -1,0 +1,87 @@
+"""The experiments choose planners from a registry (a typo is an error, not a silent mRRT),
+keep their settings in ExperimentConfig, and the demonstrations raise RobotError."""
+
+import importlib
+import inspect
+from types import SimpleNamespace
+
+import pytest
+
+import robots.experiments as ex
+from robots import RobotError
+from robots.experiments import PLANNERS, ExperimentConfig, backends, register
+
+
+def test_package_exports_the_function_run_and_no_submodule_is_shadowed():
+    assert callable(ex.run) and inspect.isfunction(ex.run)
+    assert importlib.import_module("robots.experiments.table1").run is ex.run
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("robots.experiments.run")
+
+
+def test_old_import_path_still_works():
+    old = importlib.import_module("robots.experiment")
+    assert old.ExperimentConfig is ExperimentConfig and old.run is ex.run
+
+
+def test_registry_has_both_planners():
+    assert {"cRRT", "mRRT"} <= set(PLANNERS)
+
+
+def test_unknown_planner_is_an_error_not_mrrt():
+    with pytest.raises(RobotError, match="unknown planner 'mRTT'"):
+        backends.get("mRTT")
+    with pytest.raises(RobotError, match="unknown planner 'crrt'"):
+        ExperimentConfig(planners=("crrt", "mRRT"))
+
+
+def test_run_trial_refuses_a_typo(monkeypatch):
+    from robots.experiments import table1
+
+    calls = []
+    monkeypatch.setitem(table1._WORKER, "evaluator", object())
+    monkeypatch.setitem(table1._WORKER, "robot", SimpleNamespace(planning_joints=None))
+    monkeypatch.setitem(table1._WORKER, "models", {})
+    setup = SimpleNamespace(start=[0.0], goal=[1.0], lower=[-2.0], upper=[2.0], tolerance=0.1)
+    monkeypatch.setattr(backends, "PLANNERS", {"mRRT": lambda *a: calls.append(a)}, raising=True)
+    with pytest.raises(RobotError, match="unknown planner"):
+        table1.run_trial(setup, "MRRT", 0, ExperimentConfig())
+    assert calls == []
+
+
+def test_register_refuses_a_duplicate():
+    with pytest.raises(RobotError, match="already registered"):
+        register("cRRT")(lambda *a: None)
+
+
+def test_manifold_tolerance_is_a_config_setting(monkeypatch):
+    """mRRT's manifold tolerance comes from ExperimentConfig, not an inline literal."""
+    seen = {}
+
+    class FakeMRRT:
+        def __init__(self, problem, ev, model, cfg):
+            seen["tol"] = cfg.manifold_tolerance
+
+        def solve(self):
+            return "result"
+
+    monkeypatch.setattr(backends, "ManifoldRRT", FakeMRRT)
+    setup = SimpleNamespace(checkpoint="ck", step_size=0.1)
+    cfg = ExperimentConfig(manifold_tolerance=0.123)
+    assert backends.mrrt(None, None, setup, cfg, 0, {"ck": object()}) == "result"
+    assert seen["tol"] == 0.123
+    assert ExperimentConfig().manifold_tolerance == 0.05
+    with pytest.raises(RobotError, match="manifold_tolerance"):
+        ExperimentConfig(manifold_tolerance=0)
+
+
+def test_generate_raises_robot_error(monkeypatch, robot):
+    """Defect 7: a demonstration whose original fails its check raises a RobotError."""
+    gen = importlib.import_module("robots.demonstrations.generate")  # the package shadows it
+
+    failing = SimpleNamespace(valid=False, end_support="none", reasons=["fell"])
+    monkeypatch.setattr(gen, "play", lambda *a, **k: None)
+    monkeypatch.setattr(gen, "check", lambda *a, **k: failing)
+    task = next(iter(gen.TASKS.values()))
+    with pytest.raises(RobotError, match="fails its check"):
+        gen.generate(robot, task, seed=0, evaluator=object())
