@@ -200,8 +200,9 @@ def test_rollout_force_threshold_is_the_family(robot):
 
 
 def test_motion_time_below_one_step_is_refused(robot):
-    with pytest.raises(InvalidConfigurationError, match="less than one timestep"):
-        RolloutEvaluator(robot, RolloutConfig(motion_time=0.001, nthread=1))
+    for settle in (0.25, 0.001):  # the old code: silently no ramp, or IndexError at 0 steps
+        with pytest.raises(InvalidConfigurationError, match="less than one timestep"):
+            RolloutEvaluator(robot, RolloutConfig(motion_time=0.001, settle_time=settle, nthread=1))
 
 
 def test_huge_motion_time_is_refused_before_allocating(robot):
