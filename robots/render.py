@@ -10,6 +10,7 @@ import numpy as np
 
 from .exceptions import RenderError
 from .sim import Robot
+from .sim.execution import ExecutionResult
 
 
 class Renderer:
@@ -129,4 +130,48 @@ def render_path(
         save_png(filmstrip(frames, n_frames), filmstrip_png)
     if gif is not None:
         save_gif(frames, gif)
+    return frames
+
+
+def render_execution(
+    robot: Robot,
+    result: ExecutionResult,
+    filmstrip_png=None,
+    gif=None,
+    n_frames: int = 6,
+    fps: float = 20.0,
+    renderer: Renderer | None = None,
+) -> list[np.ndarray]:
+    """Render the recorded physical motion of an execution (not the planned vertices).
+
+    Frames are taken every 1 / fps of simulated time (the GIF plays in real time), the camera
+    fixed on the start position.
+
+    Args:
+        robot: the humanoid.
+        result: from :func:`execute`.
+        filmstrip_png: optional path of an n_frames filmstrip.
+        gif: optional path of the animated GIF.
+        n_frames: filmstrip frames.
+        fps: frames per simulated second.
+        renderer: optional renderer to reuse.
+
+    Returns:
+        The rendered (H, W, 3) uint8 frames.
+    """
+    step = max(1, round(1.0 / (fps * result.trajectory.dt)))
+    idx = list(range(0, len(result.qpos), step))
+    if idx[-1] != len(result.qpos) - 1:
+        idx.append(len(result.qpos) - 1)
+    look = np.array([result.qpos[0, 0], result.qpos[0, 1], 0.15])
+    r = renderer or Renderer(robot)
+    try:
+        frames = [r.frame(result.qpos[i], lookat=look) for i in idx]
+    finally:
+        if renderer is None:
+            r.close()
+    if filmstrip_png is not None:
+        save_png(filmstrip(frames, n_frames), filmstrip_png)
+    if gif is not None:
+        save_gif(frames, gif, fps=fps)
     return frames

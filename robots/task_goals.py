@@ -1,7 +1,7 @@
 """Task-space goals: a goal configuration on a learned manifold whose swing foot reaches a target.
 
 The target is the swing sole's centre relative to the stance sole, in the stance frame of
-:func:`robots.execution.relative_swing` (origin at the stance sole's centre, z up, x along the
+:func:`robots.sim.execution.relative_swing` (origin at the stance sole's centre, z up, x along the
 stance sole's heading; the stance sole flat on the floor), optionally with a yaw.
 
 Method: tangent-projected, damped Gauss-Newton (Levenberg-Marquardt) steps on the manifold,
@@ -38,8 +38,7 @@ from torchmanifold import LSML, Projection, ProjectionConfig
 
 from .exceptions import InvalidConfigurationError, RobotError
 from .khr2hv import Humanoid
-from .kinematics import Kinematics
-from .rollout import RolloutEvaluator
+from .sim import Kinematics, RolloutEvaluator
 
 SUPPORTS = ("double", "left", "right")
 

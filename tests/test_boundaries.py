@@ -44,7 +44,7 @@ for name in list(sys.modules):
     if name == "robots" or name.startswith("robots."):
         del sys.modules[name]
 sys.modules["robots"] = pkg
-for name in ("robots.khr2hv", "robots.demonstrations", "robots.experiments", "robots.experiment",
+for name in ("robots.khr2hv", "robots.demonstrations", "robots.experiments",
              "robots.render", "planners", "torchmanifold"):
     sys.modules[name] = None
 import robots.sim

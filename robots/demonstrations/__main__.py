@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..khr2hv import load
-from ..rollout import RolloutEvaluator
+from ..sim import RolloutEvaluator
 from .data import DATA_DIR, Demonstrations, read, save
 from .families import FAMILIES, generate_family
 from .generate import generate_all

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..khr2hv import Humanoid
-from ..kinematics import Kinematics
+from ..sim import Kinematics
 from .data import Demonstrations
 
 
@@ -68,7 +68,7 @@ def plot_demonstrations(robot: Humanoid, demos: Demonstrations, path=None):
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    from ..kinematics import SOLE_HALF
+    from ..sim.kinematics import SOLE_HALF
 
     kin = Kinematics(robot)
     fig, ax = plt.subplots(1, 4, figsize=(18, 4))

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..exceptions import RobotError
 from ..khr2hv import Humanoid
-from ..rollout import RolloutEvaluator
+from ..sim import RolloutEvaluator
 from .data import Demonstrations, keyframe_to_json
 from .diagnostics import diagnose
 from .record import check, play

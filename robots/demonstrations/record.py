@@ -7,9 +7,8 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from ..ik import LegIK
 from ..khr2hv import Humanoid
-from ..rollout import RolloutEvaluator
+from ..sim import LegIK, RolloutEvaluator
 from .tasks import Keyframe, MotionSpec, sole_offsets
 
 

@@ -5,6 +5,17 @@ Nothing here knows a particular robot: every fact comes from the ``MjModel`` or 
 (``tests/test_boundaries.py`` imports this package with every robot package blocked).
 """
 
+from .execution import (
+    ExecutionConfig,
+    ExecutionResult,
+    TimedTrajectory,
+    execute,
+    execute_trajectory,
+    load_trajectory,
+    relative_swing,
+    save_trajectory,
+    time_path,
+)
 from .ik import LegIK
 from .kinematics import Kinematics
 from .model import FootSpec, PlacementResult, Robot, RobotSpec
@@ -13,6 +24,15 @@ from .servo import StepResponse, servo_targets, step_response
 from .support import SIDES, SUPPORT, BySide, Support, SupportThresholds
 
 __all__ = [
+    "ExecutionConfig",
+    "ExecutionResult",
+    "TimedTrajectory",
+    "execute",
+    "execute_trajectory",
+    "time_path",
+    "save_trajectory",
+    "load_trajectory",
+    "relative_swing",
     "Robot",
     "RobotSpec",
     "FootSpec",

@@ -295,7 +295,7 @@ class RolloutEvaluator:
                     init[k] = self._initial_state(qpos)
             ctrl = self._controls(full_from[run], full_to[run])
             state, sens = self._runner.rollout(self.robot.model, self._datas, init, ctrl)
-            verdicts = self._judge(state, sens)
+            verdicts = self.judge(state, sens)
             cols = self._col_q
             for k, i in enumerate(run):
                 reasons[i], support[i], tilt_max[i], gyro_max[i] = verdicts[k]
@@ -308,10 +308,18 @@ class RolloutEvaluator:
             valid, reasons, support, end_q, end_state, tilt_max, gyro_max, traj, stances
         )
 
-    def _judge(
+    def judge(
         self, state: np.ndarray, sens: np.ndarray
     ) -> list[tuple[str, Support, float, float]]:
-        """Per rollout: (reason, end support, max tilt [deg], max gyro [rad/s])."""
+        """Judge recorded rollouts by this evaluator's thresholds.
+
+        Args:
+            state: (B, S, nstate) full states after each step, as ``mujoco.rollout`` returns.
+            sens: (B, S, nsensordata) sensor readings, as ``mujoco.rollout`` returns.
+
+        Returns:
+            Per rollout: (reason, end support, max tilt [deg], max gyro [rad/s]).
+        """
         cfg, m, s = self.config, self.robot.model, self._s
         # sensordata[:, k] belongs to the state before step k; add the final state's sensors
         final = np.empty((len(state), m.nsensordata))

@@ -9,12 +9,12 @@ import pytest
 
 import robots
 from robots import demonstrations
-from robots.execution import (
+from robots.render import render_execution
+from robots.sim.execution import (
     ExecutionConfig,
     execute,
     execute_trajectory,
     load_trajectory,
-    render_execution,
     save_trajectory,
     time_path,
 )
@@ -88,7 +88,7 @@ def test_timing_respects_speed_and_minimum(robot, evaluator):
     dt = robot.model.opt.timestep
     assert t.dt == dt and t.targets.shape == (len(t.time), len(robot.joint_names))
     speed = np.abs(np.diff(t.targets, axis=0)).max() / dt
-    assert speed <= 0.4 * evaluator.config.max_speed + 1e-9, speed
+    assert speed <= 0.4 * robot.max_speed + 1e-9, speed
     durations = np.diff(t.vertex_times)
     assert durations.min() >= 0.08 - 1e-12, durations.min()
     np.testing.assert_allclose(

@@ -19,11 +19,6 @@ def test_package_exports_the_function_run_and_no_submodule_is_shadowed():
         importlib.import_module("robots.experiments.run")
 
 
-def test_old_import_path_still_works():
-    old = importlib.import_module("robots.experiment")
-    assert old.ExperimentConfig is ExperimentConfig and old.run is ex.run
-
-
 def test_registry_has_both_planners():
     assert {"cRRT", "mRRT"} <= set(PLANNERS)
 
@@ -82,6 +77,6 @@ def test_generate_raises_robot_error(monkeypatch, robot):
     failing = SimpleNamespace(valid=False, end_support="none", reasons=["fell"])
     monkeypatch.setattr(gen, "play", lambda *a, **k: None)
     monkeypatch.setattr(gen, "check", lambda *a, **k: failing)
-    task = next(iter(gen.TASKS.values()))
+    task = next(iter(gen.MOTIONS.values()))
     with pytest.raises(RobotError, match="fails its check"):
         gen.generate(robot, task, seed=0, evaluator=object())

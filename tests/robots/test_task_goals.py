@@ -11,7 +11,7 @@ import torch
 import robots
 import torchmanifold
 from robots import demonstrations
-from robots.execution import relative_swing
+from robots.sim.execution import relative_swing
 from robots.task_goals import (
     TaskGoalConfig,
     TaskSpaceGoal,

@@ -4,11 +4,11 @@ A planned path of T vertices has T - 1 segments. Segment i (vertex i to vertex i
 
     duration_i = max(min_segment_time, max_j |q_{i+1,j} - q_{i,j}| / (speed_fraction v))
 
-rounded up to whole control steps of the model's timestep (5 ms), with v the servos' velocity
-clamp (7.48 rad/s): the fastest joint of the segment moves at ``speed_fraction`` of the clamp,
-and no segment is shorter than ``min_segment_time``. Within a segment the servo targets move
-linearly from one vertex to the next, one target per control step; the targets then pass the
-emulated velocity clamp of :mod:`robots.servo` (a no-op for ``speed_fraction <= 1``, kept so
+rounded up to whole control steps of the model's timestep (5 ms), with v the servos'
+velocity clamp (``Robot.max_speed``): the fastest joint of the segment moves at
+``speed_fraction`` of the clamp, and no segment is shorter than ``min_segment_time``. Within a
+segment the servo targets move linearly from one vertex to the next, one target per control
+step; the targets then pass the emulated velocity clamp of :mod:`robots.sim.servo` (a no-op for ``speed_fraction <= 1``, kept so
 that a hand-made trajectory cannot command faster than the servos can move). After the last
 vertex the targets are held for ``hold_time``.
 
@@ -32,11 +32,10 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from .exceptions import InvalidConfigurationError, RobotError
-from .khr2hv import Humanoid
-from .render import Renderer, filmstrip, save_gif, save_png
-from .rollout import FULL, RolloutConfig, RolloutEvaluator
-from .servo import MAX_SPEED, P_GAIN
+from ..exceptions import InvalidConfigurationError, RobotError
+from .model import Robot
+from .rollout import FULL, RolloutConfig, RolloutEvaluator, state_offset
+from .support import BySide, Support
 
 FORMAT = "manifold-rrt.timed-trajectory"
 FORMAT_VERSION = 1
@@ -51,17 +50,19 @@ class ExecutionConfig:
             in (0, 1].
         min_segment_time: shortest segment [s] (0.05 s: ten 5 ms control steps).
         hold_time: time the last vertex is held after the motion, for "did not settle" [s].
-        max_speed: the servos' velocity clamp [rad/s].
+        max_speed: the servos' velocity clamp [rad/s]; None: the robot's (``Robot.max_speed``).
     """
 
     speed_fraction: float = 0.5
     min_segment_time: float = 0.05
     hold_time: float = 0.5
-    max_speed: float = MAX_SPEED
+    max_speed: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("speed_fraction", "min_segment_time", "hold_time", "max_speed"):
             v = getattr(self, name)
+            if name == "max_speed" and v is None:
+                continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise InvalidConfigurationError(f"{name} must be a finite number; got {v!r}")
             if v <= 0:
@@ -83,7 +84,7 @@ class TimedTrajectory:
         segment: (S + 1,) segment each row belongs to: 0..T-2 for the motion (row 0 belongs to
             segment 0), T - 1 for the final hold.
         joint_names: the J actuated joints, the columns of ``targets``.
-        path: (T, 10) the planned vertices [rad].
+        path: (T, dim) the planned vertices [rad].
         vertex_times: (T,) time each vertex is commanded to be reached [s].
         dt: control period [s] (the model's timestep).
         config: the timing settings.
@@ -123,16 +124,17 @@ class ExecutionResult:
             ("did not settle", "wrong support").
         failed_time: time of the end of that segment [s], or None.
         end_qpos: (nq,) physical MuJoCo position at the end.
-        end_q: (10,) physical planning joints at the end [rad].
-        foot_poses: {"l": (4, 4), "r": (4, 4)} physical sole poses at the end, world frame.
+        end_q: (dim,) physical planning joints at the end [rad].
+        foot_poses: {side: (4, 4)} physical sole poses at the end, world frame (a
+            :class:`BySide`: keys are :class:`Support` sides, "l"/"r" also answer).
         end_support: "left", "right", "double" or "none" at the end.
         swing_position: (3,) the swing sole's centre in the stance frame at the end [m]
             (origin at the stance sole's centre, z up, x along the stance sole's heading).
         swing_yaw: swing sole's yaw relative to the stance sole at the end [rad].
         task_error: |swing_position - target| [m] if a target was given, else None.
-        max_tilt_deg: largest torso tilt [deg].
-        max_gyro: largest torso angular rate [rad/s].
-        placed_stance: the foot the start was placed on ("l" or "r").
+        max_tilt_deg: largest tilt of the root body [deg].
+        max_gyro: largest angular rate of the root body [rad/s].
+        placed_stance: the foot the start was placed on (a :class:`Support` side).
         qpos: (S + 1, nq) physical positions at every control step (row 0: the start).
         trajectory: the executed :class:`TimedTrajectory`.
     """
@@ -150,7 +152,7 @@ class ExecutionResult:
     task_error: float | None
     max_tilt_deg: float
     max_gyro: float
-    placed_stance: str
+    placed_stance: Support
     qpos: np.ndarray
     trajectory: TimedTrajectory
 
@@ -160,12 +162,12 @@ class ExecutionResult:
         return None if self.task_error is None else 1e3 * self.task_error
 
 
-def time_path(robot: Humanoid, path, config: ExecutionConfig | None = None) -> TimedTrajectory:
+def time_path(robot: Robot, path, config: ExecutionConfig | None = None) -> TimedTrajectory:
     """Time a planned path for execution (see the module docstring for the timing model).
 
     Args:
-        robot: the humanoid (its timestep and joint names).
-        path: (T, 10) planning configurations, T >= 2 [rad].
+        robot: the robot (its timestep, joint names and servo limits).
+        path: (T, dim) planning configurations, T >= 2 [rad].
         config: timing settings.
 
     Returns:
@@ -177,9 +179,12 @@ def time_path(robot: Humanoid, path, config: ExecutionConfig | None = None) -> T
     cfg = config or ExecutionConfig()
     path = np.asarray(robot.check(np.asarray(path, dtype=float), "path"), dtype=float)
     if path.ndim != 2 or len(path) < 2:
-        raise InvalidConfigurationError(f"path must have shape (T, 10), T >= 2; got {path.shape}")
+        raise InvalidConfigurationError(
+            f"path must have shape (T, {robot.dim}), T >= 2; got {path.shape}"
+        )
     dt = float(robot.model.opt.timestep)
-    speed = cfg.speed_fraction * cfg.max_speed
+    max_speed = robot.max_speed if cfg.max_speed is None else cfg.max_speed
+    speed = cfg.speed_fraction * max_speed
     rows, seg = [path[0][None]], [np.zeros(1, dtype=int)]
     vertex_steps = [0]
     for i in range(len(path) - 1):
@@ -187,13 +192,13 @@ def time_path(robot: Humanoid, path, config: ExecutionConfig | None = None) -> T
         duration = max(cfg.min_segment_time, float(np.abs(b - a).max()) / speed)
         n = max(1, math.ceil(duration / dt - 1e-9))
         frac = np.arange(1, n + 1)[:, None] / n
-        rows.append(a + frac * (b - a))  # (n, 10)
+        rows.append(a + frac * (b - a))  # (n, dim)
         seg.append(np.full(n, i))
         vertex_steps.append(vertex_steps[-1] + n)
     n_hold = math.ceil(cfg.hold_time / dt - 1e-9)
     rows.append(np.repeat(path[-1][None], n_hold, axis=0))
     seg.append(np.full(n_hold, len(path) - 1))
-    targets = _clamp(robot.full(np.concatenate(rows)), dt, cfg.max_speed)
+    targets = _clamp(robot.full(np.concatenate(rows)), dt, max_speed, robot.servo_gain)
     n_rows = len(targets)
     return TimedTrajectory(
         time=np.arange(n_rows) * dt,
@@ -207,12 +212,12 @@ def time_path(robot: Humanoid, path, config: ExecutionConfig | None = None) -> T
     )
 
 
-def _clamp(targets: np.ndarray, dt: float, max_speed: float) -> np.ndarray:
+def _clamp(targets: np.ndarray, dt: float, max_speed: float, gain: np.ndarray) -> np.ndarray:
     """Rate-limit (S + 1, J) targets as :func:`robots.servo.servo_targets` does for one step:
     the first command may lead the start by max_speed (dt + 1 / P), later ones move at most
     max_speed dt per step."""
     out = targets.copy()
-    lead = max_speed * (dt + 1.0 / P_GAIN)
+    lead = max_speed * (dt + 1.0 / gain)  # (J,) servo gains P [1/s]
     out[1] = np.clip(targets[1], targets[0] - lead, targets[0] + lead) if len(out) > 1 else out[0]
     for k in range(2, len(out)):
         out[k] = out[k - 1] + np.clip(targets[k] - out[k - 1], -max_speed * dt, max_speed * dt)
@@ -220,25 +225,25 @@ def _clamp(targets: np.ndarray, dt: float, max_speed: float) -> np.ndarray:
 
 
 def execute(
-    robot: Humanoid,
+    robot: Robot,
     path,
     config: ExecutionConfig | None = None,
     evaluator: RolloutEvaluator | None = None,
     target=None,
-    stance: str = "r",
+    stance: str = Support.RIGHT,
     end_support: str | None = None,
 ) -> ExecutionResult:
     """Time a path and run it as one continuous motion (see :func:`execute_trajectory`).
 
     Args:
-        robot: the humanoid.
-        path: (T, 10) planning configurations [rad].
+        robot: the robot.
+        path: (T, dim) planning configurations [rad].
         config: timing settings.
         evaluator: whose thresholds judge the motion; default a fresh ``RolloutEvaluator``
             with the default :class:`RolloutConfig`.
         target: optional (3,) swing-sole target in the stance frame [m].
-        stance: the task's stance foot, "l" or "r" (all shipped tasks stand on the right),
-            for the task-space error; the other foot is the swing foot.
+        stance: the task's stance foot (a :class:`Support` side, or "l"/"r"), for the
+            task-space error; the other foot is the swing foot.
         end_support: optional support phase the motion must end in ("double", "left",
             "right"), e.g. ``robots.demonstrations.TASKS[task].end_support``.
     """
@@ -247,11 +252,11 @@ def execute(
 
 
 def execute_trajectory(
-    robot: Humanoid,
+    robot: Robot,
     trajectory: TimedTrajectory,
     evaluator: RolloutEvaluator | None = None,
     target=None,
-    stance: str = "r",
+    stance: str = Support.RIGHT,
     end_support: str | None = None,
 ) -> ExecutionResult:
     """Run a timed trajectory in MuJoCo from a static start and judge the whole motion.
@@ -260,11 +265,12 @@ def execute_trajectory(
     Then every row of ``trajectory.targets`` after the first is one control step.
 
     Args:
-        robot: the humanoid.
+        robot: the robot.
         trajectory: from :func:`time_path` or :func:`load_trajectory`.
         evaluator: whose thresholds judge the motion; default a fresh ``RolloutEvaluator``.
         target: optional (3,) swing-sole target in the stance frame [m].
-        stance: the task's stance foot ("l" or "r") for ``swing_position`` and the error.
+        stance: the task's stance foot (a :class:`Support` side or "l"/"r") for
+            ``swing_position`` and the error.
         end_support: optional support phase the motion must end in; a motion that passes
             every check but ends in another support gets the reason "wrong support: <got>
             (the task ends in <wanted>)", blamed on the final hold.
@@ -277,12 +283,11 @@ def execute_trajectory(
             stance or task target.
         RobotError: the trajectory's joints are not the robot's.
     """
-    if stance not in ("l", "r"):
-        raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
-    if end_support not in (None, "double", "left", "right"):
-        raise InvalidConfigurationError(
-            f"end_support must be 'double', 'left', 'right' or None; got {end_support!r}"
-        )
+    try:
+        stance = Support.side(stance)
+        end_support = None if end_support is None else Support(end_support)
+    except (ValueError, RobotError) as e:
+        raise InvalidConfigurationError(f"bad stance or end_support: {e}") from None
     if tuple(trajectory.joint_names) != tuple(robot.joint_names):
         raise RobotError(
             f"trajectory joints {trajectory.joint_names} differ from the robot's "
@@ -309,14 +314,15 @@ def _run(robot, traj: TimedTrajectory, ev, target, stance, end_support) -> Execu
     q0 = traj.targets[0, robot.planning_index]
     placed = robot.place_on_foot(q0)
     d = mujoco.MjData(m)
-    d.qpos[:] = placed.qpos
-    d.qpos[7:] = traj.targets[0]
+    r0 = robot.root_qpos
+    d.qpos[:] = robot.qpos(traj.targets[0], placed.qpos[r0 : r0 + 7])
     d.qvel[:] = 0
     init = np.empty(mujoco.mj_stateSize(m, FULL))
+    iq = state_offset(m, mujoco.mjtState.mjSTATE_QPOS)
     mujoco.mj_getState(m, d, init, FULL)
     ctrl = traj.targets[1:]  # (S, J)
     state, sens = mj_rollout.rollout(m, d, init[None], ctrl[None])  # (1, S, nstate)
-    reason, support, tilt, gyro = ev._judge(state, sens)[0]
+    reason, support, tilt, gyro = ev.judge(state, sens)[0]
     failed_segment = failed_time = None
     if reason == "ok" and end_support is not None and support != end_support:
         reason = f"wrong support: {support} (the task ends in {end_support})"
@@ -326,19 +332,18 @@ def _run(robot, traj: TimedTrajectory, ev, target, stance, end_support) -> Execu
         # segment i ends at row vertex_steps[i + 1], i.e. after that many control steps
         ends = np.round(traj.vertex_times[1:] / traj.dt).astype(int)
         for i, n in enumerate(ends):
-            r = ev._judge(state[:, :n], sens[:, :n])[0][0]
+            r = ev.judge(state[:, :n], sens[:, :n])[0][0]
             if r not in ("ok", "did not settle"):
                 failed_segment, failed_time, reason = i, float(traj.time[n]), r
                 break
-    qpos = np.concatenate([init[None, 1 : 1 + m.nq], state[0, :, 1 : 1 + m.nq]])
+    qpos = np.concatenate([init[None, iq : iq + m.nq], state[0, :, iq : iq + m.nq]])
     mujoco.mj_setState(m, d, state[0, -1], FULL)
     mujoco.mj_forward(m, d)
-    feet = {}
-    for s in "lr":
+    feet = BySide()
+    for side, sid in robot.sites.items():
         t = np.eye(4)
-        sid = m.site(f"{s}_sole").id
         t[:3, :3], t[:3, 3] = d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid]
-        feet[s] = t
+        feet[side] = t
     swing_pos, swing_yaw = relative_swing(feet, stance)
     err = None if target is None else float(np.linalg.norm(swing_pos - target))
     return ExecutionResult(
@@ -347,7 +352,7 @@ def _run(robot, traj: TimedTrajectory, ev, target, stance, end_support) -> Execu
         failed_segment=failed_segment,
         failed_time=failed_time,
         end_qpos=qpos[-1].copy(),
-        end_q=qpos[-1, 7 + robot.planning_index].copy(),
+        end_q=qpos[-1, robot.qpos_index[robot.planning_index]].copy(),
         foot_poses=feet,
         end_support=support,
         swing_position=swing_pos,
@@ -361,7 +366,7 @@ def _run(robot, traj: TimedTrajectory, ev, target, stance, end_support) -> Execu
     )
 
 
-def relative_swing(feet: dict[str, np.ndarray], stance: str = "r") -> tuple[np.ndarray, float]:
+def relative_swing(feet: dict, stance=Support.RIGHT) -> tuple[np.ndarray, float]:
     """The swing sole relative to the stance sole, in the stance frame.
 
     The stance frame has its origin at the stance sole's centre, z up (world), and x along the
@@ -369,14 +374,16 @@ def relative_swing(feet: dict[str, np.ndarray], stance: str = "r") -> tuple[np.n
     wrapped to (-pi, pi].
 
     Args:
-        feet: {"l": (4, 4), "r": (4, 4)} sole poses in any common frame with z up.
-        stance: the stance foot, "l" or "r".
+        feet: {side: (4, 4)} sole poses in any common frame with z up (keys: :class:`Support`
+            sides or "l"/"r").
+        stance: the stance foot, a :class:`Support` side or "l"/"r".
 
     Returns:
         (3,) position [m] and yaw [rad].
     """
-    swing = "l" if stance == "r" else "r"
-    ts, tw = np.asarray(feet[stance]), np.asarray(feet[swing])
+    feet = BySide({Support.side(k): v for k, v in feet.items()})
+    stance = Support.side(stance)
+    ts, tw = np.asarray(feet[stance]), np.asarray(feet[stance.other])
     psi = math.atan2(ts[1, 0], ts[0, 0])
     c, s = math.cos(psi), math.sin(psi)
     rz_t = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -389,7 +396,7 @@ def save_trajectory(trajectory: TimedTrajectory, path) -> tuple[Path, Path]:
     """Write a timed trajectory as CSV (any tool) plus a JSON sidecar with its metadata.
 
     The CSV has a header ``time, segment, <joint names>`` and one row per control step, numbers
-    written with 17 significant digits (a float64 round trip). The JSON (same stem) holds the
+    written with ``repr`` precision (a float64 round trip). The JSON (same stem) holds the
     format, dt, joint names, timing settings, the planned vertices and their times.
 
     Args:
@@ -453,50 +460,6 @@ def load_trajectory(path) -> TimedTrajectory:
     )
 
 
-def render_execution(
-    robot: Humanoid,
-    result: ExecutionResult,
-    filmstrip_png=None,
-    gif=None,
-    n_frames: int = 6,
-    fps: float = 20.0,
-    renderer: Renderer | None = None,
-) -> list[np.ndarray]:
-    """Render the recorded physical motion of an execution (not the planned vertices).
-
-    Frames are taken every 1 / fps of simulated time (the GIF plays in real time), the camera
-    fixed on the start position.
-
-    Args:
-        robot: the humanoid.
-        result: from :func:`execute`.
-        filmstrip_png: optional path of an n_frames filmstrip.
-        gif: optional path of the animated GIF.
-        n_frames: filmstrip frames.
-        fps: frames per simulated second.
-        renderer: optional renderer to reuse.
-
-    Returns:
-        The rendered (H, W, 3) uint8 frames.
-    """
-    step = max(1, round(1.0 / (fps * result.trajectory.dt)))
-    idx = list(range(0, len(result.qpos), step))
-    if idx[-1] != len(result.qpos) - 1:
-        idx.append(len(result.qpos) - 1)
-    look = np.array([result.qpos[0, 0], result.qpos[0, 1], 0.15])
-    r = renderer or Renderer(robot)
-    try:
-        frames = [r.frame(result.qpos[i], lookat=look) for i in idx]
-    finally:
-        if renderer is None:
-            r.close()
-    if filmstrip_png is not None:
-        save_png(filmstrip(frames, n_frames), filmstrip_png)
-    if gif is not None:
-        save_gif(frames, gif, fps=fps)
-    return frames
-
-
 __all__ = [
     "ExecutionConfig",
     "TimedTrajectory",
@@ -507,5 +470,4 @@ __all__ = [
     "relative_swing",
     "save_trajectory",
     "load_trajectory",
-    "render_execution",
 ]
