@@ -5,31 +5,33 @@ from __future__ import annotations
 import torch
 
 
-def orthonormalize(h: torch.Tensor, eps: float = 1e-300) -> torch.Tensor:
-    """Orthonormal basis of the column span of each matrix: the Gram-Schmidt basis.
+def orthonormalize(h: torch.Tensor, eps: float | None = None) -> torch.Tensor:
+    r"""Orthonormal basis of the column span of each matrix: the Gram-Schmidt basis.
 
-    Small batches use Householder QR with its columns' signs flipped to make R's diagonal
-    positive, which is the Gram-Schmidt basis; large batches run modified Gram-Schmidt, which
-    is faster there. Both give the same basis up to rounding, so results do not depend on the
-    batch size.
+    Householder QR with its columns' signs flipped to make R's diagonal positive, which is the
+    Gram-Schmidt basis. The same algorithm runs at every batch size, so a matrix's basis does
+    not depend on the batch it comes in (an earlier switch to Gram-Schmidt above 512 matrices,
+    with a fixed floor of 1e-300 that is 0 in float32, returned NaN for float32 batches of
+    zero fields).
+
+    A column whose Gram-Schmidt remainder is degenerate, :math:`|R_{cc}| \le
+    \text{eps}\,\|h_c\|` (zero columns included), yields a zero column, at every batch size.
 
     Args:
         h: (..., D, d) matrices with d <= D.
-        eps: floor on column norms in Gram-Schmidt; a degenerate column yields a zero column.
+        eps: relative rank threshold; default ``torch.finfo(h.dtype).eps``.
 
     Returns:
-        (..., D, d) matrices with orthonormal columns spanning the columns of ``h``.
+        (..., D, d) matrices with orthonormal (or zero, where degenerate) columns spanning the
+        columns of ``h``.
     """
-    if h[..., 0, 0].numel() <= 512:
-        q, r = torch.linalg.qr(h)
-        return q * torch.sign(torch.diagonal(r, dim1=-2, dim2=-1)).unsqueeze(-2)
-    cols: list[torch.Tensor] = []
-    for c in range(h.shape[-1]):
-        v = h[..., c]
-        for q in cols:
-            v = v - (q * v).sum(-1, keepdim=True) * q
-        cols.append(v / v.norm(dim=-1, keepdim=True).clamp_min(eps))
-    return torch.stack(cols, dim=-1)
+    if eps is None:
+        eps = torch.finfo(h.dtype).eps
+    q, r = torch.linalg.qr(h)
+    diag = torch.diagonal(r, dim1=-2, dim2=-1)  # (..., d)
+    sign = torch.sign(diag)
+    sign = torch.where(diag.abs() > eps * h.norm(dim=-2), sign, torch.zeros_like(sign))
+    return q * sign.unsqueeze(-2)
 
 
 def principal_angle_sin2(q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:

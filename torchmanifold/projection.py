@@ -9,6 +9,7 @@ from torch import nn
 
 from .config import ProjectionConfig
 from .exceptions import DimensionError
+from .kernels import projection_step
 from .lsml import LSML
 
 
@@ -29,12 +30,6 @@ class ProjectionResult:
     iterations: torch.Tensor
     residual: torch.Tensor
     distance: torch.Tensor
-
-
-def _capped(step: torch.Tensor, cap: float) -> torch.Tensor:
-    """Scale rows of (B, D) ``step`` down to norm <= cap."""
-    n = step.norm(dim=1, keepdim=True)
-    return step * (cap / n.clamp_min(cap))
 
 
 class Projection(nn.Module):
@@ -94,16 +89,12 @@ class Projection(nn.Module):
                 break
             xa, ca = x[active], cur[active]
             q = m._basis(ca)  # (A, D, d)
-            coef = (q.transpose(1, 2) @ (xa - ca)[..., None])[..., 0]  # (A, d)
-            res = coef.norm(dim=1)
-            grew = res > residual[active]
-            alpha[active] = torch.where(
-                grew, 0.5 * alpha[active], (1.5 * alpha[active]).clamp(max=cfg.step_size)
+            res, alpha[active], step = projection_step(
+                q, xa, ca, alpha[active], residual[active], cfg.step_size, cap
             )
             residual[active] = res
             move = res > atol + cfg.rtol * (xa - ca).norm(dim=1)
             move &= iters[active] < cfg.max_iter
-            step = _capped(alpha[active, None] * (q @ coef[..., None])[..., 0], cap)
             cur[active[move]] = ca[move] + step[move]
             iters[active[move]] += 1
             active = active[move]

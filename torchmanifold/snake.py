@@ -10,8 +10,9 @@ from torch import nn
 from ._validation import positive
 from .config import ProjectionConfig, SnakeConfig
 from .exceptions import DimensionError
+from .kernels import polyline_lengths, snake_step
 from .lsml import LSML
-from .projection import Projection, _capped
+from .projection import Projection
 
 
 @dataclass
@@ -66,11 +67,6 @@ class NearestResult:
     candidates: torch.Tensor
     paths: torch.Tensor
     n_snakes: int
-
-
-def polyline_lengths(paths: torch.Tensor) -> torch.Tensor:
-    """(B, T, D) -> (B,) sum of segment lengths."""
-    return (paths[:, 1:] - paths[:, :-1]).norm(dim=-1).sum(1)
 
 
 class Snake(nn.Module):
@@ -147,12 +143,8 @@ class Snake(nn.Module):
             if len(active) == 0:
                 break
             p = path[active]
-            inner = p[:, 1:-1]
-            g = 2 * inner - p[:, :-2] - p[:, 2:]  # (A, T-2, D)
-            flat = inner.reshape(-1, dim)
-            q = m._basis(flat)  # (A(T-2), D, d)
-            gt = (q @ (q.transpose(1, 2) @ g.reshape(-1, dim, 1)))[..., 0]
-            flat = flat - _capped(cfg.step_size * gt, cap)
+            q = m._basis(p[:, 1:-1].reshape(-1, dim))  # (A(T-2), D, d)
+            flat = snake_step(q, p, cfg.step_size, cap)
             path[active, 1:-1] = flat.reshape(len(active), t - 2, dim)
             new = polyline_lengths(path[active])
             change = (length[active] - new).abs() / new.clamp_min(torch.finfo(new.dtype).tiny)
@@ -229,14 +221,28 @@ class Snake(nn.Module):
 def walk(paths: torch.Tensor, dx: float) -> StepResult:
     """Points at arc length dx along polylines (the end point where a path is shorter).
 
+    A one-point path (T = 1) has length 0: its point is the result, with ``reached`` True and
+    ``travelled`` 0.
+
     Args:
-        paths: (B, T, D) polylines, e.g. relaxed snakes.
+        paths: (B, T, D) polylines, e.g. relaxed snakes, T >= 1.
         dx: arc length from each path's first point, > 0.
 
     Returns:
         A :class:`StepResult` with ``paths`` set to the input.
+
+    Raises:
+        DimensionError: ``paths`` is not (B, T, D) with T >= 1.
     """
     positive("dx", dx)
+    if paths.dim() != 3 or paths.shape[1] < 1:
+        raise DimensionError(
+            f"paths must have shape (B, T, D) with T >= 1; got {tuple(paths.shape)}"
+        )
+    if paths.shape[1] == 1:
+        zero = torch.zeros(len(paths), dtype=paths.dtype, device=paths.device)
+        reached = torch.ones(len(paths), dtype=torch.bool, device=paths.device)
+        return StepResult(paths[:, 0].clone(), reached, zero, zero.clone(), paths)
     seg = (paths[:, 1:] - paths[:, :-1]).norm(dim=-1)  # (B, T-1)
     cum = torch.cat([torch.zeros_like(seg[:, :1]), seg.cumsum(1)], 1)  # (B, T)
     lengths = cum[:, -1]
