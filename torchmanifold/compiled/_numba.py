@@ -1,0 +1,337 @@
+"""Numba kernels of one LSML query: basis, projection, snake, nearest node and walk (float64).
+
+Strict IEEE arithmetic (no fastmath), ``cache=True``: the compiled code is cached on disk, in
+``NUMBA_CACHE_DIR`` when set, else next to this file, else (read-only installs) in Numba's
+user-wide cache directory. Each function mirrors a kernel of :mod:`torchmanifold.kernels` and
+the loops of :class:`~torchmanifold.Projection` and :class:`~torchmanifold.Snake` for one point.
+
+Model arrays, passed to every kernel:
+    w: (D d, F) ``scale * theta`` reshaped; centres: (K, D); csq: (K,) squared centre norms;
+    offset: (D,); scale, sigma2: floats; const: 1 with the constant feature; d: manifold dim.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_TINY = float(np.finfo(np.float64).tiny)
+_JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
+
+
+@njit(**_JIT)
+def basis(x, w, centres, csq, offset, scale, sigma2, const, d, eps):
+    """Orthonormal tangent basis (D, d) at one point x (D,): Gram-Schmidt of H(x)."""
+    dim = x.shape[0]
+    k = centres.shape[0]
+    f = w.shape[1]
+    xn = np.empty(dim)
+    xsq = 0.0
+    for j in range(dim):
+        xn[j] = (x[j] - offset[j]) / scale
+        xsq += xn[j] * xn[j]
+    phi = np.empty(f)
+    den = -2.0 * sigma2
+    for i in range(k):
+        dot = 0.0
+        for j in range(dim):
+            dot += xn[j] * centres[i, j]
+        d2 = (csq[i] + -2.0 * dot) + xsq
+        if d2 < 0.0:
+            d2 = 0.0
+        phi[i] = math.exp(d2 / den)
+    if const:
+        phi[k] = 1.0
+    h = np.empty((dim, d))
+    for r in range(dim):
+        for c in range(d):
+            s = 0.0
+            row = r * d + c
+            for i in range(f):
+                s += phi[i] * w[row, i]
+            h[r, c] = s
+    q = np.zeros((dim, d))
+    for c in range(d):
+        hn = 0.0
+        for r in range(dim):
+            q[r, c] = h[r, c]
+            hn += h[r, c] * h[r, c]
+        hn = math.sqrt(hn)
+        for p in range(c):
+            dot = 0.0
+            for r in range(dim):
+                dot += q[r, p] * q[r, c]
+            for r in range(dim):
+                q[r, c] -= dot * q[r, p]
+        nv = 0.0
+        for r in range(dim):
+            nv += q[r, c] * q[r, c]
+        nv = math.sqrt(nv)
+        if nv > eps * hn:
+            for r in range(dim):
+                q[r, c] /= nv
+        else:
+            for r in range(dim):
+                q[r, c] = 0.0
+    return q
+
+
+@njit(**_JIT)
+def nearest_row(x, rows):
+    """Index of the row of rows (M, D) nearest to x (D,); the first on ties."""
+    best = 0
+    best_d = np.inf
+    for i in range(rows.shape[0]):
+        s = 0.0
+        for j in range(x.shape[0]):
+            t = x[j] - rows[i, j]
+            s += t * t
+        if s < best_d:
+            best_d = s
+            best = i
+    return best
+
+
+@njit(**_JIT)
+def _norm(v):
+    s = 0.0
+    for j in range(v.shape[0]):
+        s += v[j] * v[j]
+    return math.sqrt(s)
+
+
+@njit(**_JIT)
+def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg):
+    """Projection of x (D,) from start (D,); pcfg = (step_size, cap, atol, rtol, max_iter).
+
+    Returns:
+        point (D,), converged, iterations.
+    """
+    step_size, cap, atol, rtol = pcfg[0], pcfg[1], pcfg[2], pcfg[3]
+    max_iter = int(pcfg[4])
+    dim = x.shape[0]
+    cur = start.copy()
+    diff = np.empty(dim)
+    coef = np.empty(d)
+    step = np.empty(dim)
+    residual = np.inf
+    alpha = step_size
+    iters = 0
+    for _ in range(max_iter + 1):
+        q = basis(cur, w, centres, csq, offset, scale, sigma2, const, d, eps)
+        for j in range(dim):
+            diff[j] = x[j] - cur[j]
+        for c in range(d):
+            s = 0.0
+            for j in range(dim):
+                s += q[j, c] * diff[j]
+            coef[c] = s
+        res = _norm(coef)
+        if res > residual:
+            alpha = 0.5 * alpha
+        else:
+            alpha = min(1.5 * alpha, step_size)
+        residual = res
+        if not (res > atol + rtol * _norm(diff) and iters < max_iter):
+            break
+        for j in range(dim):
+            s = 0.0
+            for c in range(d):
+                s += q[j, c] * coef[c]
+            step[j] = alpha * s
+        fac = cap / max(_norm(step), cap)
+        for j in range(dim):
+            cur[j] = cur[j] + step[j] * fac
+        iters += 1
+    for j in range(dim):
+        diff[j] = x[j] - cur[j]
+    converged = residual <= atol + rtol * _norm(diff)
+    return cur, converged, iters
+
+
+@njit(**_JIT)
+def _polyline(path):
+    total = 0.0
+    for t in range(path.shape[0] - 1):
+        s = 0.0
+        for j in range(path.shape[1]):
+            u = path[t + 1, j] - path[t, j]
+            s += u * u
+        total += math.sqrt(s)
+    return total
+
+
+@njit(**_JIT)
+def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, scfg):
+    """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,);
+    scfg = (step_size, cap, rtol, n_iter).
+
+    Returns:
+        path (T, D), length, iterations.
+    """
+    t_pts = s.shape[0]
+    dim = a.shape[0]
+    path = np.empty((t_pts, dim))
+    for t in range(t_pts):
+        for j in range(dim):
+            path[t, j] = a[j] + s[t] * (b[j] - a[j])
+    if t_pts <= 2:
+        return path, _polyline(path), 0
+    for t in range(1, t_pts - 1):
+        p = path[t].copy()
+        end = a if s[t] <= 0.5 else b
+        anc = anchors[nearest_row(p, anchors)]
+        de = 0.0
+        da = 0.0
+        for j in range(dim):
+            de += (p[j] - end[j]) ** 2
+            da += (p[j] - anc[j]) ** 2
+        start = end if math.sqrt(de) <= math.sqrt(da) else anc
+        pt, _, _ = project(p, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg)
+        path[t] = pt
+    step_size, cap, rtol = scfg[0], scfg[1], scfg[2]
+    n_iter = int(scfg[3])
+    length = _polyline(path)
+    iters = 0
+    g = np.empty((t_pts, dim))
+    coef = np.empty(d)
+    step = np.empty(dim)
+    for _ in range(n_iter):
+        for t in range(1, t_pts - 1):
+            for j in range(dim):
+                g[t, j] = 2.0 * path[t, j] - path[t - 1, j] - path[t + 1, j]
+        for t in range(1, t_pts - 1):
+            q = basis(path[t], w, centres, csq, offset, scale, sigma2, const, d, eps)
+            for c in range(d):
+                acc = 0.0
+                for j in range(dim):
+                    acc += q[j, c] * g[t, j]
+                coef[c] = acc
+            for j in range(dim):
+                acc = 0.0
+                for c in range(d):
+                    acc += q[j, c] * coef[c]
+                step[j] = step_size * acc
+            fac = cap / max(_norm(step), cap)
+            for j in range(dim):
+                path[t, j] = path[t, j] - step[j] * fac
+        new = _polyline(path)
+        change = abs(length - new) / max(new, _TINY)
+        length = new
+        iters += 1
+        if change < rtol:
+            break
+    return path, length, iters
+
+
+@njit(**_JIT)
+def nearest(
+    query,
+    nodes,
+    n_cand,
+    s,
+    anchors,
+    w,
+    centres,
+    csq,
+    offset,
+    scale,
+    sigma2,
+    const,
+    d,
+    eps,
+    pcfg,
+    scfg,
+):
+    """Geodesically nearest of nodes (M, D) to query (D,) among its n_cand chord-nearest.
+
+    Returns:
+        index, geodesic length, path (T, D) from the node to the query, snakes relaxed.
+    """
+    m = nodes.shape[0]
+    c = m if n_cand <= 0 or n_cand >= m else n_cand
+    chord = np.empty(m)
+    for i in range(m):
+        acc = 0.0
+        for j in range(query.shape[0]):
+            u = query[j] - nodes[i, j]
+            acc += u * u
+        chord[i] = math.sqrt(acc)
+    order = np.argsort(chord, kind="mergesort")[:c]
+    best = order[0]
+    best_path, best_len, _ = snake(
+        nodes[best],
+        query,
+        s,
+        anchors,
+        w,
+        centres,
+        csq,
+        offset,
+        scale,
+        sigma2,
+        const,
+        d,
+        eps,
+        pcfg,
+        scfg,
+    )
+    n_snakes = 1
+    bound = best_len  # candidates are pruned against the first snake, as the batched path does
+    for r in range(1, c):
+        i = order[r]
+        if not chord[i] < bound:
+            continue
+        path, length, _ = snake(
+            nodes[i],
+            query,
+            s,
+            anchors,
+            w,
+            centres,
+            csq,
+            offset,
+            scale,
+            sigma2,
+            const,
+            d,
+            eps,
+            pcfg,
+            scfg,
+        )
+        n_snakes += 1
+        if length < best_len:
+            best, best_len, best_path = i, length, path
+    return best, best_len, best_path, n_snakes
+
+
+@njit(**_JIT)
+def walk(path, dx):
+    """Point (D,) at arc length dx along path (T, D); the end point where the path is shorter."""
+    t_pts = path.shape[0]
+    if t_pts == 1:
+        return path[0].copy()
+    seg = np.empty(t_pts - 1)
+    cum = np.empty(t_pts)
+    cum[0] = 0.0
+    for t in range(t_pts - 1):
+        acc = 0.0
+        for j in range(path.shape[1]):
+            u = path[t + 1, j] - path[t, j]
+            acc += u * u
+        seg[t] = math.sqrt(acc)
+        cum[t + 1] = cum[t] + seg[t]
+    length = cum[t_pts - 1]
+    if length <= dx:
+        return path[t_pts - 1].copy()
+    travelled = length if length < dx else dx
+    k = np.searchsorted(cum, travelled) - 1  # side="left", as torch.searchsorted
+    k = min(max(k, 0), t_pts - 2)
+    frac = (travelled - cum[k]) / max(seg[k], _TINY)
+    frac = min(max(frac, 0.0), 1.0)
+    out = np.empty(path.shape[1])
+    for j in range(path.shape[1]):
+        out[j] = path[k, j] + frac * (path[k + 1, j] - path[k, j])
+    return out
