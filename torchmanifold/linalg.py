@@ -16,17 +16,18 @@ def orthonormalize(h: torch.Tensor, eps: float | None = None) -> torch.Tensor:
 
     A column whose Gram-Schmidt remainder is degenerate, :math:`|R_{cc}| \le
     \text{eps}\,\|h_c\|` (zero columns included), yields a zero column, at every batch size.
+    The default eps, D times the dtype's machine epsilon, is LAPACK's rank tolerance.
 
     Args:
         h: (..., D, d) matrices with d <= D.
-        eps: relative rank threshold; default ``torch.finfo(h.dtype).eps``.
+        eps: relative rank threshold; default ``D * torch.finfo(h.dtype).eps``.
 
     Returns:
         (..., D, d) matrices with orthonormal (or zero, where degenerate) columns spanning the
         columns of ``h``.
     """
     if eps is None:
-        eps = torch.finfo(h.dtype).eps
+        eps = h.shape[-2] * torch.finfo(h.dtype).eps
     q, r = torch.linalg.qr(h)
     diag = torch.diagonal(r, dim1=-2, dim2=-1)  # (..., d)
     sign = torch.sign(diag)

@@ -1,4 +1,4 @@
-"""Novel points on a learned manifold: projected ambient samples and random tangent walks."""
+"""Novel points on a learned manifold: projected ambient and near-data samples, tangent walks."""
 
 from __future__ import annotations
 
@@ -52,6 +52,45 @@ def sample_projected(
     u = torch.rand(n, model.ambient_dim, generator=generator, dtype=model.theta.dtype)
     u = u.to(model.anchors.device)
     return Projection(model, config)(low + u * (high - low))
+
+
+@torch.no_grad()
+def sample_on_manifold(
+    model: LSML,
+    n: int,
+    generator: torch.Generator,
+    tangent_scale: float = 1.0,
+    config: ProjectionConfig | None = None,
+) -> ProjectionResult:
+    r"""Samples near the training data: a random anchor plus tangent noise, projected.
+
+    Each sample picks a training point :math:`a` uniformly, moves it by
+    :math:`Q(a)\,\epsilon` with :math:`\epsilon \sim \mathcal N(0, s^2 I_d)`, s =
+    ``tangent_scale`` neighbour scales, and projects the result onto the manifold starting at
+    :math:`a`. Far fewer projections fail than for box samples (:func:`sample_projected`), but
+    the samples follow the training data's density, not a uniform law on the box: mRRT with
+    it departs from seed Algorithm 2, so planners offer it only as an opt-in.
+
+    Args:
+        model: the learned manifold.
+        n: number of samples.
+        generator: CPU source of randomness (draws: n anchor indices, then (n, d) normals).
+        tangent_scale: s, standard deviation of the tangent noise [neighbour scales], >= 0.
+        config: projection settings.
+
+    Returns:
+        The :class:`ProjectionResult` of the n samples (``points`` (n, D)); use ``converged``
+        to filter.
+    """
+    positive_int("n", n)
+    non_negative("tangent_scale", tangent_scale)
+    dev, dtype = model.anchors.device, model.theta.dtype
+    idx = torch.randint(len(model.anchors), (n,), generator=generator).to(dev)
+    eps = torch.randn(n, model.manifold_dim, generator=generator, dtype=dtype).to(dev)
+    start = model.anchors[idx]  # (n, D)
+    q = model._basis(start)  # (n, D, d)
+    x = start + (tangent_scale * model.neighbour_scale) * (q @ eps[..., None])[..., 0]
+    return Projection(model, config)(x, start=start.clone())
 
 
 @torch.no_grad()

@@ -1,4 +1,4 @@
-"""Projection and snakes: batched equals looped, idempotence, chord bound, steps, nearest nodes."""
+"""Projection and snakes: batched equals looped, idempotence, true lengths, steps, nearest nodes."""
 
 import math
 
@@ -12,7 +12,6 @@ from torchmanifold.evaluation import geodesic_pairs, normal_offsets
 from torchmanifold.testing import (
     assert_close,
     check_batched_matches_loop,
-    check_projection_idempotent,
     check_snake_not_shorter_than_chord,
 )
 
@@ -24,8 +23,14 @@ def test_projection_batched_equals_loop(sphere, sphere_model):
 
 
 def test_projection_idempotent(sphere, sphere_model):
+    """Project off-manifold points, then their projections from the nearest anchors (not from
+    themselves, where a projection that does nothing would pass): both land on the true
+    nearest point. See test_ground_truth.py for the float32 runs."""
     x = normal_offsets(sphere, sphere.sample(50, seed=3), 0.1, seed=4)
-    check_projection_idempotent(Projection(sphere_model), x, atol=1e-12)
+    proj = Projection(sphere_model)
+    p = proj(x).points
+    assert_close(proj(p).points, p, atol=5e-3 * sphere_model.neighbour_scale)
+    assert_close(p, sphere.project(x), atol=1e-2, msg="not the true nearest point:")
 
 
 @settings(max_examples=15, deadline=None)
@@ -74,16 +79,24 @@ def test_snake_batched_equals_loop(sphere, sphere_model):
 
 def test_snake_no_shorter_than_chord(sphere, sphere_model):
     a, b = geodesic_pairs(sphere, 40, seed=2, lo=0.1, hi=1.5)
-    check_snake_not_shorter_than_chord(Snake(sphere_model), a, b)
+    snake = Snake(sphere_model)
+    check_snake_not_shorter_than_chord(snake, a, b)
+    # the chord bound is only the triangle inequality: the length is the great circle's
+    truth = sphere.geodesic(a, b)
+    assert_close(snake(a, b).lengths / truth, torch.ones(40), atol=5e-3, msg="length / truth:")
 
 
 @settings(max_examples=10, deadline=None)
 @given(st.integers(0, 10_000))
-def test_snake_no_shorter_than_chord_property(sphere, sphere_model, seed):
+def test_snake_length_is_the_geodesic_property(sphere, sphere_model, seed):
+    """Property: snakes between random points under 1.4 apart have the great-circle length."""
     a, b = sphere.sample(3, seed=seed), sphere.sample(3, seed=seed + 1)
     close = (a - b).norm(dim=1) < 1.4
     if bool(close.any()):
-        check_snake_not_shorter_than_chord(Snake(sphere_model), a[close], b[close])
+        a, b = a[close], b[close]
+        check_snake_not_shorter_than_chord(Snake(sphere_model), a, b)
+        rel = Snake(sphere_model)(a, b).lengths / sphere.geodesic(a, b)
+        assert_close(rel, torch.ones_like(rel), atol=1e-2, msg="length / truth:")
 
 
 def test_zero_length_snake(sphere, sphere_model):

@@ -89,7 +89,7 @@ class CompiledManifold:
             float(model.sigma2),
             int(model.constant_feature),
             d,
-            float(torch.finfo(torch.float64).eps),
+            dim * float(torch.finfo(torch.float64).eps),  # orthonormalize's rank tolerance
         )
         self._anchors = anchors
         self._s = np.ascontiguousarray(s.numpy())
