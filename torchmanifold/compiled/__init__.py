@@ -75,7 +75,7 @@ class CompiledManifold:
             dim, d, f = model.theta.shape
             w = model.scale * model.theta.reshape(dim * d, f)  # as LSML._tangents computes it
             c = model.centres
-            arr = [w, c, c.square().sum(1), model.offset, model.anchors]
+            arr = [w.T, c.T, c.square().sum(1), model.offset, model.anchors]
             w, c, csq, offset, anchors = (np.ascontiguousarray(t.numpy()) for t in arr)
             s = torch.linspace(0, 1, sc.n_points, dtype=torch.float64)  # Snake's chord fractions
         ns = model.neighbour_scale

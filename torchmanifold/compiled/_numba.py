@@ -6,7 +6,8 @@ user-wide cache directory. Each function mirrors a kernel of :mod:`torchmanifold
 the loops of :class:`~torchmanifold.Projection` and :class:`~torchmanifold.Snake` for one point.
 
 Model arrays, passed to every kernel:
-    w: (D d, F) ``scale * theta`` reshaped; centres: (K, D); csq: (K,) squared centre norms;
+    w: (F, D d) ``scale * theta`` reshaped and transposed; centres: (D, K), transposed; csq: (K,)
+    squared centre norms;
     offset: (D,); scale, sigma2: floats; const: 1 with the constant feature; d: manifold dim.
 """
 
@@ -23,35 +24,37 @@ _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 
 @njit(**_JIT)
 def basis(x, w, centres, csq, offset, scale, sigma2, const, d, eps):
-    """Orthonormal tangent basis (D, d) at one point x (D,): Gram-Schmidt of H(x)."""
+    """Orthonormal tangent basis (D, d) at one point x (D,): Gram-Schmidt of H(x).
+
+    ``w`` is (F, D d) and ``centres`` (D, K), both transposed, so that the inner loops run over
+    independent outputs and vectorise; every sum still runs in index order, in strict float.
+    """
     dim = x.shape[0]
-    k = centres.shape[0]
-    f = w.shape[1]
+    k = centres.shape[1]
+    f = w.shape[0]
     xn = np.empty(dim)
     xsq = 0.0
     for j in range(dim):
         xn[j] = (x[j] - offset[j]) / scale
         xsq += xn[j] * xn[j]
+    dot = np.zeros(k)
+    for j in range(dim):
+        for i in range(k):
+            dot[i] += xn[j] * centres[j, i]
     phi = np.empty(f)
     den = -2.0 * sigma2
     for i in range(k):
-        dot = 0.0
-        for j in range(dim):
-            dot += xn[j] * centres[i, j]
-        d2 = (csq[i] + -2.0 * dot) + xsq
+        d2 = (csq[i] + -2.0 * dot[i]) + xsq
         if d2 < 0.0:
             d2 = 0.0
         phi[i] = math.exp(d2 / den)
     if const:
         phi[k] = 1.0
-    h = np.empty((dim, d))
-    for r in range(dim):
-        for c in range(d):
-            s = 0.0
-            row = r * d + c
-            for i in range(f):
-                s += phi[i] * w[row, i]
-            h[r, c] = s
+    hf = np.zeros(dim * d)
+    for i in range(f):
+        for row in range(dim * d):
+            hf[row] += phi[i] * w[i, row]
+    h = hf.reshape((dim, d))
     q = np.zeros((dim, d))
     for c in range(d):
         hn = 0.0
