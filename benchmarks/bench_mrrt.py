@@ -124,20 +124,26 @@ def main() -> None:
     iters = int(qs["iterations"])
     cm = CompiledManifold(model, PROJ, SNAKE)
     replay_compiled(cm, qs)  # compile or load the cache outside the timing
-    t_exp = expansion_seconds(30)  # before and after the replays, median of all
+    t_exp = expansion_seconds(30)  # before and after the replays
     # interleave the measurements so that load swings hit both
-    t_c = statistics.median(replay_compiled(cm, qs) for _ in range(args.repeat))
-    t_t = replay_torch(model, qs, stride=4 if args.quick else 1)
-    t_exp = statistics.median(t_exp + expansion_seconds(30))
+    t_c = [replay_compiled(cm, qs) for _ in range(args.repeat)]
+    t_t = [replay_torch(model, qs, stride=4 if args.quick else 1)]
+    t_exp += expansion_seconds(30)
+    t_c += [replay_compiled(cm, qs) for _ in range(args.repeat)]
     n_p, n_n = len(qs["project_x"]), len(qs["nearest_query"])
     print(f"replayed {n_p} projections and {n_n} nearest+walk queries of {iters} iterations")
-    print(f"one expansion (B=1, nthread=1): {1e3 * t_exp:.3f} ms")
+    print(
+        f"one expansion (B=1, nthread=1): median {1e3 * statistics.median(t_exp):.3f} ms, "
+        f"min {1e3 * min(t_exp):.3f} ms"
+    )
     for name, t in (("compiled", t_c), ("torch", t_t)):
-        per = t / iters
-        print(
-            f"{name:8s}: {1e3 * per:8.3f} ms overhead per iteration, "
-            f"ratio to one expansion {per / t_exp:6.3f} (target <= 0.35)"
-        )
+        for stat, f in (("median", statistics.median), ("min", min)):
+            per = f(t) / iters
+            print(
+                f"{name:8s} ({stat:6s}): {1e3 * per:8.3f} ms overhead per iteration, "
+                f"ratio to one expansion {per / f(t_exp):6.3f} (target <= 0.35)"
+            )
+    t_c, t_t = statistics.median(t_c), statistics.median(t_t)
     print(f"speed-up compiled over torch: {t_t / t_c:.1f}x")
 
 
