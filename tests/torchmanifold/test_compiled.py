@@ -130,3 +130,17 @@ def test_unavailable_without_numba(kick, monkeypatch):
     assert not CompiledManifold.available()
     with pytest.raises(TorchManifoldError, match="numba"):
         CompiledManifold(kick[0], PROJ, SNAKE)
+
+
+@needs_numba
+def test_kernels_are_cached_on_disk_and_strict():
+    """Every compiled kernel caches its machine code on disk and runs without fastmath."""
+    from numba.core.registry import CPUDispatcher
+
+    from torchmanifold.compiled import _numba
+
+    kernels = [f for f in vars(_numba).values() if isinstance(f, CPUDispatcher)]
+    assert len(kernels) >= 8
+    for f in kernels:
+        assert type(f._cache).__name__ != "NullCache", f"{f.__name__} is not cached"
+        assert not f.targetoptions.get("fastmath"), f"{f.__name__} uses fastmath"
