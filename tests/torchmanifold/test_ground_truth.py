@@ -11,6 +11,7 @@ import pytest
 import torch
 
 from torchmanifold import Projection, Snake, orthonormalize, walk
+from torchmanifold.compiled import CompiledManifold
 from torchmanifold.evaluation import geodesic_pairs, normal_offsets
 from torchmanifold.exceptions import DimensionError
 from torchmanifold.sampling import sample_on_manifold
@@ -176,3 +177,21 @@ def test_sample_on_manifold_zero_noise_returns_anchors(sphere_model):
     d = torch.cdist(res.points, sphere_model.anchors).min(1).values
     assert float(d.max()) < 1e-3 * sphere_model.neighbour_scale
     assert math.isfinite(float(res.residual.max()))
+
+
+@pytest.mark.skipif(not CompiledManifold.available(), reason="numba not installed")
+def test_compiled_mrrt_step_covers_dx_along_the_geodesic(sphere, sphere_model):
+    """The compiled path's GEODESIC_D + STEP on the true sphere, as the torch path's above."""
+    cm = CompiledManifold(sphere_model)
+    nodes, q, dx = sphere.sample(40, seed=20), sphere.sample(12, seed=21), 0.15
+    n_far = 0
+    for k in range(12):
+        i, length, path = cm.nearest(q[k].numpy(), nodes.numpy())
+        if length <= dx:
+            continue
+        n_far += 1
+        p = torch.from_numpy(cm.walk(path, dx))[None]
+        v, t = nodes[i][None], q[k][None]
+        assert abs(float(sphere.geodesic(v, p)[0]) - dx) < 2e-3
+        assert abs(float(sphere.geodesic(p, t)[0]) + dx - float(sphere.geodesic(v, t)[0])) < 3e-3
+    assert n_far >= 8
