@@ -14,6 +14,7 @@ import time
 import torch
 
 from torchmanifold import LSMLConfig, Projection, Snake, fit_lsml
+from torchmanifold.compiled import CompiledManifold
 from torchmanifold.datasets import SwissRoll
 from torchmanifold.evaluation import normal_offsets
 
@@ -98,6 +99,20 @@ def main() -> None:
     )
     print(f"exhaustive (1,000 snakes): {t_full * 1e3:.0f} ms  ratio {t_full / t_query:.0f}x")
     print(f"pre-filter miss rate over 50 queries: {miss:.1%} (worst excess distance {worst:.2%})")
+
+    if CompiledManifold.available():
+        cm = CompiledManifold(model, proj.config, snake.config)
+        q0, nn = queries[0].numpy(), nodes.numpy()
+        cm.nearest(q0, nn)  # compile, or load the disk cache
+        _, t_comp = timed(lambda: cm.nearest(q0, nn), repeat=11)
+        agree = sum(
+            cm.nearest(q.numpy(), nn)[0] == int(i) for q, i in zip(queries, fast.index, strict=True)
+        )
+        print("\n## The same single query on the compiled path (torchmanifold.compiled)")
+        print(
+            f"pre-filtered: {t_comp * 1e3:.2f} ms  ratio torch/compiled {t_query / t_comp:.1f}x; "
+            f"same node on {agree}/{len(queries)} queries"
+        )
 
 
 if __name__ == "__main__":
