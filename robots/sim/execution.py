@@ -8,14 +8,14 @@ rounded up to whole control steps of the model's timestep (5 ms), with v the ser
 velocity clamp (``Robot.max_speed``): the fastest joint of the segment moves at
 ``speed_fraction`` of the clamp, and no segment is shorter than ``min_segment_time``. Within a
 segment the servo targets move linearly from one vertex to the next, one target per control
-step; the targets then pass the emulated velocity clamp of :mod:`robots.sim.servo` (a no-op for ``speed_fraction <= 1``, kept so
-that a hand-made trajectory cannot command faster than the servos can move). After the last
-vertex the targets are held for ``hold_time``.
+step; the targets then pass the emulated velocity clamp of :mod:`robots.sim.servo` (a no-op
+for ``speed_fraction <= 1``, kept so that a hand-made trajectory cannot command faster than
+the servos can move). After the last vertex the targets are held for ``hold_time``.
 
 The robot starts at rest, placed on its foot at the first vertex exactly as
-:class:`robots.RolloutEvaluator` places an expansion's start, and runs the whole trajectory as
+:class:`RolloutEvaluator` places an expansion's start, and runs the whole trajectory as
 one MuJoCo rollout: no re-placement between segments. The evaluator's own judge
-(:meth:`RolloutEvaluator._judge`, its thresholds in :class:`RolloutConfig`) decides the whole
+(:meth:`RolloutEvaluator.judge`, its thresholds in :class:`RolloutConfig`) decides the whole
 motion; the first failing segment is the first segment at whose end the motion so far already
 fails (every criterion but "did not settle" can only get worse as the motion goes on).
 """
