@@ -88,8 +88,9 @@ class ManifoldRRTConfig(RRTConfig):
             manifold [configuration units]; None means the problem's goal tolerance.
         backend: how the manifold is computed: "torch" (torchmanifold's modules, the
             reference), "compiled" (``torchmanifold.compiled``; an error where unavailable) or
-            "auto" (compiled when the model is on the CPU in float64 and the compiled backend
-            is available, else torch).
+            "auto", the default (compiled when the model is on the CPU in float64 and the
+            compiled backend is available, else torch). Both build the same trees on recorded
+            kick queries (``tests/torchmanifold/test_compiled.py``); vertices agree to rounding.
         sampling: where random points come from. "box" (seed Algorithm 2): uniform in the
             problem's bounds. "manifold" (opt-in, departs from Algorithm 2): a random training
             point of the model plus Gaussian tangent noise, projected; fewer projections fail,
@@ -101,7 +102,7 @@ class ManifoldRRTConfig(RRTConfig):
     projection: ProjectionConfig = field(default_factory=lambda: ProjectionConfig(max_step=0.25))
     snake: SnakeConfig = field(default_factory=lambda: SnakeConfig(rtol=1e-4))
     manifold_tolerance: float | None = None
-    backend: str = "torch"
+    backend: str = "auto"
     sampling: str = "box"
     sampling_noise: float | None = None
 

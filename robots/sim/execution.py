@@ -213,7 +213,7 @@ def time_path(robot: Robot, path, config: ExecutionConfig | None = None) -> Time
 
 
 def _clamp(targets: np.ndarray, dt: float, max_speed: float, gain: np.ndarray) -> np.ndarray:
-    """Rate-limit (S + 1, J) targets as :func:`robots.servo.servo_targets` does for one step:
+    """Rate-limit (S + 1, J) targets as :func:`robots.sim.servo.servo_targets` does for one step:
     the first command may lead the start by max_speed (dt + 1 / P), later ones move at most
     max_speed dt per step."""
     out = targets.copy()

@@ -308,9 +308,7 @@ class RolloutEvaluator:
             valid, reasons, support, end_q, end_state, tilt_max, gyro_max, traj, stances
         )
 
-    def judge(
-        self, state: np.ndarray, sens: np.ndarray
-    ) -> list[tuple[str, Support, float, float]]:
+    def judge(self, state: np.ndarray, sens: np.ndarray) -> list[tuple[str, Support, float, float]]:
         """Judge recorded rollouts by this evaluator's thresholds.
 
         Args:

@@ -19,10 +19,10 @@ import torch
 
 import torchmanifold
 from planners import ManifoldRRT, ManifoldRRTConfig, PlanningProblem
-from robots.experiment.config import ExperimentConfig
-from robots.experiment.run import prepare_task
+from robots.experiments.config import ExperimentConfig
+from robots.experiments.table1 import prepare_task
 from robots.khr2hv import load as load_robot
-from robots.rollout import RolloutEvaluator
+from robots.sim import RolloutEvaluator
 
 HERE = Path(__file__).parent
 

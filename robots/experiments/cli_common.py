@@ -1,0 +1,112 @@
+"""Argument types and runner flags that every ``mrrt`` subcommand shares.
+
+Each type raises :class:`argparse.ArgumentTypeError`, so a bad value exits with status 2 and a
+one-line message naming the flag and the value, before any work starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+
+from ..runner import RunnerConfig
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1; got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1; got {text!r}")
+    return v
+
+
+def seed(text: str) -> int:
+    """A seed: an integer in [0, 2**63 - 1e6), leaving room for ``seed + trial``."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer seed >= 0; got {text!r}") from None
+    if not 0 <= v < 2**63 - 10**6:
+        raise argparse.ArgumentTypeError(f"a seed must be in [0, 2**63 - 1e6); got {text!r}")
+    return v
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0; got {text!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0; got {text!r}")
+    return v
+
+
+def probability(text: str) -> float:
+    """A number in [0, 1]."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1]; got {text!r}") from None
+    if not 0 <= v <= 1:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1]; got {text!r}")
+    return v
+
+
+def existing_file(text: str) -> Path:
+    """A path to an existing regular file."""
+    p = Path(text)
+    if not p.is_file():
+        what = "a folder" if p.is_dir() else "missing"
+        raise argparse.ArgumentTypeError(f"{text!r} is not a file ({what})")
+    return p
+
+
+def add_runner_arguments(p: argparse.ArgumentParser, default_workers: int | None = None) -> None:
+    """Add ``--backend``, ``--workers``, ``--address`` and ``--resume`` to a subcommand."""
+    g = p.add_argument_group("execution of the trials")
+    g.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local: a process pool on this machine (default); ray: Ray actors "
+        "(pip install 'manifold-rrt[distributed]')",
+    )
+    g.add_argument(
+        "--workers",
+        type=positive_int,
+        default=default_workers or min(2, os.cpu_count() or 1),
+        help="parallel worker processes or Ray actors (default: 2, or the core count if fewer)",
+    )
+    g.add_argument(
+        "--address",
+        default=None,
+        help="Ray cluster address ('auto' or host:port); without it --backend ray starts a "
+        "local Ray instance",
+    )
+    g.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the records of an interrupted run in the same --out and run only the "
+        "missing trials",
+    )
+
+
+def runner_config(args: argparse.Namespace, records_path: Path, sweep: str | None = None):
+    """The :class:`robots.runner.RunnerConfig` of parsed runner flags."""
+    if args.address is not None and args.backend != "ray":
+        raise argparse.ArgumentTypeError("--address needs --backend ray")
+    return RunnerConfig(
+        backend=args.backend,
+        workers=args.workers,
+        address=args.address,
+        records_path=records_path,
+        resume=args.resume,
+        progress=True,
+        sweep=sweep,
+    )
