@@ -286,11 +286,12 @@ class CompiledLSMLSpace(ManifoldSpace):
 
     def tangent_basis(self, x):
         t = torch.from_numpy(np.ascontiguousarray(x, dtype=np.float64))[None]
-        return self.model.tangent_basis(t)[0].numpy()
+        with torch.no_grad():
+            return self.model.tangent_basis(t)[0].numpy()
 
     @property
     def anchors(self):
-        return self.model.anchors.numpy()
+        return self.model.anchors.detach().numpy()
 
 
 def _cpu_float64(model) -> bool:

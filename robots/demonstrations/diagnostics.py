@@ -68,8 +68,7 @@ def plot_demonstrations(robot: Humanoid, demos: Demonstrations, path=None):
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    from ..sim.kinematics import SOLE_HALF
-
+    half = robot.sole_half["r"]  # both soles have the same size
     kin = Kinematics(robot)
     fig, ax = plt.subplots(1, 4, figsize=(18, 4))
     colours = [f"C{i}" for i in range(10)]
@@ -98,9 +97,9 @@ def plot_demonstrations(robot: Humanoid, demos: Demonstrations, path=None):
             ):
                 ax[2].add_patch(
                     Rectangle(
-                        ((sole[0] - SOLE_HALF[0]) * 100, (sole[1] - SOLE_HALF[1]) * 100),
-                        2 * SOLE_HALF[0] * 100,
-                        2 * SOLE_HALF[1] * 100,
+                        ((sole[0] - half[0]) * 100, (sole[1] - half[1]) * 100),
+                        2 * half[0] * 100,
+                        2 * half[1] * 100,
                         fill=False,
                         ls=ls,
                         color="k",

@@ -291,9 +291,9 @@ def test_auto_without_a_compiled_module_is_torch(problem, model, monkeypatch):
     assert isinstance(ManifoldRRT(problem, FreeEvaluator(), model, cfg).space, TorchLSMLSpace)
 
 
-def test_default_backend_is_torch(problem, model, fake_compiled):
-    assert ManifoldRRTConfig().backend == "torch"
-    assert isinstance(ManifoldRRT(problem, FreeEvaluator(), model).space, TorchLSMLSpace)
+def test_default_backend_is_auto(problem, model, fake_compiled):
+    assert ManifoldRRTConfig().backend == "auto"
+    assert isinstance(ManifoldRRT(problem, FreeEvaluator(), model).space, CompiledLSMLSpace)
 
 
 @pytest.mark.parametrize(
