@@ -8,6 +8,11 @@ snakes, under 1 % of the time, are not in the record). It is divided by the time
 expansion, ``RolloutEvaluator(robots.load(), RolloutConfig(nthread=1)).evaluate`` on a B=1
 edge of the kick demonstration, measured in the same process. Target: ratio <= 0.35.
 
+Then plans the kick task end to end, as Table 1 does (the shipped demonstrations, the default
+LSML, cRRT with the Euclidean metric, seeds 0-4 interleaved): the planner overhead of a run is
+its wall time less its evaluator time, per iteration, against the evaluator time per sample of
+the same runs; and the wall time of mRRT against cRRT's.
+
 Also prints the JIT compile time of the compiled path, cold (empty cache directory) and warm
 (cached on disk), each in a fresh process. Run it alone, at one thread:
 
@@ -107,6 +112,57 @@ def expansion_seconds(repeat: int) -> list[float]:
     return ts
 
 
+def end_to_end(seeds: range) -> None:
+    """Whole planning runs on the kick task: overhead per iteration and wall time per planner."""
+    import robots
+    from planners import (
+        RRT,
+        ManifoldRRT,
+        ManifoldRRTConfig,
+        PlanningProblem,
+        RRTConfig,
+        neighbour_step_size,
+    )
+    from robots.demonstrations import load as load_demos
+
+    robot = robots.load()
+    ev = robots.RolloutEvaluator(robot, robots.RolloutConfig(nthread=1))
+    demos = load_demos("kick")
+    trajs = [torch.tensor(t) for t in demos.trajectories]
+    model, _ = torchmanifold.fit_lsml(trajs)
+    dx = neighbour_step_size(model, trajs)
+    allq = np.concatenate(demos.trajectories)
+    lo, hi = allq.min(0), allq.max(0)
+    pad = np.maximum(0.5 * (hi - lo), 0.1)  # ExperimentConfig's bound_margin, bound_floor
+    box = np.maximum(lo - pad, robot.planning_lower), np.minimum(hi + pad, robot.planning_upper)
+    t = lambda v: torch.as_tensor(v, dtype=torch.float64)  # noqa: E731
+    problem = PlanningProblem(t(demos.start), t(demos.goal), t(box[0]), t(box[1]), dx)
+    stats = {"cRRT": [], "mRRT": []}
+    for seed in seeds:
+        for name in stats:
+            if name == "cRRT":
+                cfg = RRTConfig(step_size=dx, max_iterations=3000, norm=2, seed=seed)
+                res = RRT(problem, ev, cfg).solve()
+            else:
+                cfg = ManifoldRRTConfig(
+                    step_size=dx, max_iterations=3000, seed=seed, manifold_tolerance=0.05
+                )
+                res = ManifoldRRT(problem, ev, model, cfg).solve()
+            stats[name].append(res.metrics)
+    for name, ms in stats.items():
+        wall = sum(m.wall_time_s for m in ms)
+        ev_t = sum(m.evaluator_time_s for m in ms)
+        per_iter = (wall - ev_t) / sum(m.iterations for m in ms)
+        per_exp = ev_t / max(1, sum(m.n_samples for m in ms))
+        print(
+            f"{name} end to end, {len(ms)} runs: wall {wall:6.2f} s, "
+            f"{1e3 * per_iter:6.3f} ms overhead per iteration, "
+            f"{1e3 * per_exp:6.3f} ms per expansion, ratio {per_iter / per_exp:6.3f}"
+        )
+    wall = {k: sum(m.wall_time_s for m in v) for k, v in stats.items()}
+    print(f"mRRT / cRRT wall time on kick: {wall['mRRT'] / wall['cRRT']:.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="torch replay on every 4th query")
@@ -145,6 +201,7 @@ def main() -> None:
             )
     t_c, t_t = statistics.median(t_c), statistics.median(t_t)
     print(f"speed-up compiled over torch: {t_t / t_c:.1f}x")
+    end_to_end(range(2 if args.quick else 5))
 
 
 if __name__ == "__main__":
