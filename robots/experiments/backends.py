@@ -1,8 +1,11 @@
 """The planner registry of the experiments: a name -> a backend that runs one planning trial.
 
-A backend takes the trial's problem, evaluator, seed and the task's setup, and returns the
-planner's result. :func:`register` adds one; :func:`get` refuses an unknown name (a typo never
-silently runs another planner).
+A backend takes the trial's problem, evaluator, the task's setup
+(:class:`~robots.experiments.trial.TaskSetup`), the planner settings
+(:class:`~robots.experiments.trial.PlannerSettings`), the seed and a model cache
+{checkpoint: model}, and returns the planner's :class:`~planners.PlanResult`.
+:func:`register` adds one; :func:`get` refuses an unknown name (a typo never silently runs
+another planner).
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ from planners import RRT, ManifoldRRT, ManifoldRRTConfig, RRTConfig
 
 from ..exceptions import RobotError
 
-Backend = Callable  # (problem, evaluator, setup, cfg, seed, cache: dict) -> PlanningResult
+Backend = Callable  # (problem, evaluator, setup, settings, seed, models: dict) -> PlanResult
 
 PLANNERS: dict[str, Backend] = {}
 
@@ -44,31 +47,35 @@ def get(name: str) -> Backend:
 
 
 @register("cRRT")
-def crrt(problem, evaluator, setup, cfg, seed: int, cache: dict):
-    """RRT in configuration space with the experiment's norm (``cfg.crrt_norm``)."""
+def crrt(problem, evaluator, setup, settings, seed: int, models: dict):
+    """RRT in configuration space with the settings' norm (``settings.crrt_norm``)."""
     rc = RRTConfig(
-        step_size=setup.step_size,
-        goal_bias=cfg.goal_bias,
-        max_iterations=cfg.max_iterations,
-        norm=cfg.crrt_norm,
+        step_size=settings.step_scale * setup.step_size,
+        goal_bias=settings.goal_bias,
+        max_iterations=settings.max_iterations,
+        norm=settings.crrt_norm,
         seed=seed,
+        max_time_s=settings.max_time_s,
     )
     return RRT(problem, evaluator, rc).solve()
 
 
 @register("mRRT")
-def mrrt(problem, evaluator, setup, cfg, seed: int, cache: dict):
-    """mRRT on the task's learned manifold (the checkpoint is loaded once per process)."""
-    if setup.checkpoint not in cache:
-        cache[setup.checkpoint] = torchmanifold.load(setup.checkpoint)
+def mrrt(problem, evaluator, setup, settings, seed: int, models: dict):
+    """mRRT on the task's learned manifold (each checkpoint is loaded once into ``models``)."""
+    if setup.checkpoint not in models:
+        models[setup.checkpoint] = torchmanifold.load(setup.checkpoint)
     mc = ManifoldRRTConfig(
-        step_size=setup.step_size,
-        goal_bias=cfg.goal_bias,
-        max_iterations=cfg.max_iterations,
+        step_size=settings.step_scale * setup.step_size,
+        goal_bias=settings.goal_bias,
+        max_iterations=settings.max_iterations,
         seed=seed,
-        manifold_tolerance=cfg.manifold_tolerance,
+        max_time_s=settings.max_time_s,
+        manifold_tolerance=settings.manifold_tolerance,
+        backend=settings.backend,
+        sampling=settings.sampling,
     )
-    return ManifoldRRT(problem, evaluator, cache[setup.checkpoint], mc).solve()
+    return ManifoldRRT(problem, evaluator, models[setup.checkpoint], mc).solve()
 
 
 __all__ = ["PLANNERS", "Backend", "register", "get"]

@@ -1,0 +1,480 @@
+"""The trial core that Table 1, the goals experiment and sweeps share: a task's setup, one
+planning trial as a JSON record, and the runner worker that runs trials.
+
+Nothing here keeps module state or changes process-wide settings: :func:`prepare_task` and
+:func:`run_trial` take everything they use as arguments. :class:`TrialWorker` (a
+:class:`robots.runner.Worker`) loads the robot, the evaluators and a model cache once per worker
+process and sets torch to 1 thread there (the runner's in-process backend restores it).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+import mujoco
+import numpy as np
+import torch
+
+from planners import PlanningProblem, neighbour_step_size
+from torchmanifold import LSMLConfig
+
+from ..demonstrations import Task, as_task
+from ..demonstrations.data import DATA_DIR
+from ..exceptions import RobotError
+from ..runner import Job, Worker
+from ..sim import ExecutionConfig, RolloutConfig, RolloutEvaluator, execute, relative_swing
+from ..sim.support import BySide
+from . import backends
+from .cache import load_or_train
+
+SAMPLINGS = ("box", "manifold")
+BACKENDS = ("torch", "compiled", "auto")
+
+
+def _finite_positive(name: str, v: Any) -> None:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+        raise RobotError(f"{name} must be a finite number > 0; got {v!r}")
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """What a sweep varies; the defaults are Table 1's (the same for every task).
+
+    Attributes:
+        goal_bias: probability of sampling the goal (0.1 in the paper), in [0, 1].
+        step_scale: the expansion step is ``dx = step_scale * setup.step_size``, the task's
+            neighbour step size (:func:`planners.neighbour_step_size`) scaled.
+        max_iterations: iteration budget of every planning run.
+        tolerance_steps: goal tolerance in steps: ``tolerance = tolerance_steps * dx`` (1: the
+            goal is one step away) [configuration units].
+        crrt_norm: norm of cRRT's metric, 1 or 2; 2 makes a cRRT step of dx as long as mRRT's
+            geodesic step of dx (the paper's L1 metric is norm=1).
+        manifold_tolerance: mRRT's start and goal must lie within this distance of the learned
+            manifold [rad].
+        backend: mRRT's manifold computation: "auto" (compiled where available), "torch",
+            "compiled".
+        sampling: mRRT's random points: "box" (seed Algorithm 2) or "manifold" (opt-in).
+        max_time_s: wall-time budget of one planning run [s], or None (no budget).
+    """
+
+    goal_bias: float = 0.1
+    step_scale: float = 1.0
+    max_iterations: int = 3000
+    tolerance_steps: float = 1.0
+    crrt_norm: int = 2
+    manifold_tolerance: float = 0.05
+    backend: str = "auto"
+    sampling: str = "box"
+    max_time_s: float | None = None
+
+    def __post_init__(self) -> None:
+        gb = self.goal_bias
+        if isinstance(gb, bool) or not isinstance(gb, int | float) or not 0 <= gb <= 1:
+            raise RobotError(f"goal_bias must be a number in [0, 1]; got {gb!r}")
+        for name in ("step_scale", "tolerance_steps", "manifold_tolerance"):
+            _finite_positive(name, getattr(self, name))
+        mi = self.max_iterations
+        if isinstance(mi, bool) or not isinstance(mi, int) or mi < 1:
+            raise RobotError(f"max_iterations must be an integer >= 1; got {mi!r}")
+        if self.crrt_norm not in (1, 2) or isinstance(self.crrt_norm, bool):
+            raise RobotError(f"crrt_norm must be 1 or 2; got {self.crrt_norm!r}")
+        if self.backend not in BACKENDS:
+            raise RobotError(f"backend must be one of {BACKENDS}; got {self.backend!r}")
+        if self.sampling not in SAMPLINGS:
+            raise RobotError(f"sampling must be one of {SAMPLINGS}; got {self.sampling!r}")
+        if self.max_time_s is not None:
+            _finite_positive("max_time_s", self.max_time_s)
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any] | None) -> PlannerSettings:
+        """Settings from a dict; missing keys take the defaults, unknown keys are an error."""
+        data = dict(data or {})
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise RobotError(f"unknown planner settings {unknown}; known: {sorted(known)}")
+        return cls(**data)
+
+
+def _vec(v) -> tuple[float, ...]:
+    return tuple(float(x) for x in np.asarray(v, dtype=float).reshape(-1))
+
+
+@dataclass(frozen=True)
+class TaskSetup:
+    """What every trial of a task shares; JSON-serialisable (:meth:`to_json`/:meth:`from_json`).
+
+    Attributes:
+        task: task name.
+        source: the demonstration file, or None (a `Task` built in memory).
+        checkpoint: path of the trained manifold (in the model cache).
+        step_size: dx, the mean geodesic distance between neighbouring training points
+            (unscaled) [rad].
+        start: (dim,) the planning start: the first point of the first training trajectory.
+        goal: (dim,) the default goal configuration: that trajectory's last point.
+        lower: (dim,) lower corner of the sampling box [rad].
+        upper: (dim,) upper corner of the sampling box [rad].
+        end_support: the support phase the task ends in, or None where unknown.
+        training: summary of the LSML training (see :func:`robots.experiments.cache`).
+        stance: the stance foot ("l"/"r") of the task-space error.
+        trajectories: indices of the demonstrations trained on, or None (all).
+    """
+
+    task: str
+    source: str | None
+    checkpoint: str
+    step_size: float
+    start: tuple[float, ...]
+    goal: tuple[float, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    end_support: str | None = None
+    training: dict = field(default_factory=dict)
+    stance: str = "r"
+    trajectories: tuple[int, ...] | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("start", "goal", "lower", "upper"):
+            object.__setattr__(self, name, _vec(getattr(self, name)))
+        dims = {len(getattr(self, n)) for n in ("start", "goal", "lower", "upper")}
+        if len(dims) != 1:
+            raise RobotError(f"TaskSetup {self.task!r}: start, goal, lower, upper differ in size")
+        _finite_positive("step_size", self.step_size)
+        if self.trajectories is not None:
+            object.__setattr__(self, "trajectories", tuple(int(i) for i in self.trajectories))
+
+    def to_json(self) -> dict[str, Any]:
+        d = asdict(self)
+        for name in ("start", "goal", "lower", "upper"):
+            d[name] = list(d[name])
+        if d["trajectories"] is not None:
+            d["trajectories"] = list(d["trajectories"])
+        return d
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> TaskSetup:
+        known = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in known})
+
+
+def _source(task: Task | str | os.PathLike) -> str | None:
+    if isinstance(task, Task):
+        return None
+    s = os.fspath(task)
+    shipped = DATA_DIR / f"{s}.json"
+    if "/" not in s and os.sep not in s and not s.endswith(".json") and shipped.is_file():
+        return str(shipped)
+    return os.path.abspath(s)
+
+
+def prepare_task(
+    task: Task | str | os.PathLike,
+    cache_dir: str | os.PathLike,
+    *,
+    lsml: LSMLConfig | None = None,
+    robot=None,
+    bound_margin: float = 0.5,
+    bound_floor: float = 0.1,
+    trajectories: Sequence[int] | None = None,
+) -> TaskSetup:
+    """Train the task's manifold (or load the cached one) and derive what its trials share.
+
+    The sampling box is the training trajectories' bounding box widened on each side by
+    ``bound_margin`` times its extent (at least ``bound_floor``), clipped to the joint limits.
+
+    Args:
+        task: a `Task`, a shipped task's name ("step") or a demonstration file's path.
+        cache_dir: the model cache folder (see :mod:`robots.experiments.cache`).
+        lsml: training settings (default ``LSMLConfig()``).
+        robot: the humanoid (default ``robots.khr2hv.load()``), for the joint limits.
+        bound_margin: widening of the box per side, a fraction of its extent (finite, >= 0).
+        bound_floor: least widening per side [rad] (finite, >= 0).
+        trajectories: indices of the demonstrations to train on (a sweep's first n, a goals
+            experiment's family without its held-out members); None = all. The first one gives
+            the start and the default goal.
+
+    Raises:
+        RobotError: a bad task, index or bound setting (a missing or invalid file raises
+            :class:`~robots.demonstrations.DemonstrationFormatError`, a RobotError).
+    """
+    for name, v in (("bound_margin", bound_margin), ("bound_floor", bound_floor)):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+            raise RobotError(f"{name} must be a finite number >= 0; got {v!r}")
+    t = as_task(task)
+    demos = t.demonstrations
+    n = len(demos.trajectories)
+    if trajectories is None:
+        sel = list(range(n))
+    else:
+        sel = [int(i) for i in trajectories]
+        if not sel or len(set(sel)) != len(sel) or not all(0 <= i < n for i in sel):
+            raise RobotError(
+                f"task {t.name!r}: trajectories must be distinct indices in [0, {n}); "
+                f"got {list(trajectories)!r}"
+            )
+    if robot is None:
+        from ..khr2hv import load as load_robot
+
+        robot = load_robot()
+    arrays = [np.asarray(demos.trajectories[i], dtype=np.float64) for i in sel]
+    trajs = [torch.tensor(a) for a in arrays]
+    model, training, path = load_or_train(cache_dir, t.name, trajs, lsml)
+    dx = neighbour_step_size(model, trajs)
+    allq = np.concatenate(arrays)
+    lo, hi = allq.min(0), allq.max(0)
+    pad = np.maximum(bound_margin * (hi - lo), bound_floor)
+    lower = np.maximum(lo - pad, robot.planning_lower)
+    upper = np.minimum(hi + pad, robot.planning_upper)
+    stance = t.target.stance_foot if t.target is not None else "r"
+    return TaskSetup(
+        task=t.name,
+        source=_source(task),
+        checkpoint=str(path),
+        step_size=float(dx),
+        start=arrays[0][0],
+        goal=arrays[0][-1],
+        lower=lower,
+        upper=upper,
+        end_support=t.end_support,
+        training=training,
+        stance=stance,
+        trajectories=None if trajectories is None else tuple(sel),
+    )
+
+
+def swing_position(robot, q, stance: str = "r") -> np.ndarray:
+    """(3,) the swing sole's centre in the stance frame for a configuration placed statically on
+    the stance foot [m] (the frame of :func:`robots.sim.relative_swing`)."""
+    placed = robot.place_on_foot(np.asarray(q, dtype=float), stance)
+    d = mujoco.MjData(robot.model)
+    d.qpos[:] = placed.qpos
+    mujoco.mj_kinematics(robot.model, d)
+    feet = BySide()
+    for side, sid in robot.sites.items():
+        tf = np.eye(4)
+        tf[:3, :3], tf[:3, 3] = d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid]
+        feet[side] = tf
+    return relative_swing(feet, stance)[0]
+
+
+def run_trial(
+    setup: TaskSetup,
+    planner: str,
+    seed: int,
+    settings: PlannerSettings | None = None,
+    *,
+    robot,
+    evaluator,
+    models: dict | None = None,
+    goal: Sequence[float] | None = None,
+    execution: ExecutionConfig | None = None,
+    target: Sequence[float] | None = None,
+) -> dict:
+    """One planning run as a JSON record.
+
+    Args:
+        setup: the task's setup (:func:`prepare_task`).
+        planner: a name in the planner registry (``robots.experiments.PLANNERS``).
+        seed: the planner's seed, in [0, 2**63).
+        settings: planner settings (default: Table 1's).
+        robot: the humanoid.
+        evaluator: the rollout evaluator judging every expansion.
+        models: a cache {checkpoint path: model} to reuse loaded manifolds across calls.
+        goal: (dim,) goal configuration instead of ``setup.goal`` (the goals experiment).
+        execution: if given, a successful path is also executed as one continuous motion
+            (:func:`robots.sim.execute`, judged by ``evaluator``'s thresholds).
+        target: (3,) swing-sole target in the stance frame [m] for the execution's
+            task-space error; default: where the goal configuration puts the swing sole.
+
+    Returns:
+        A JSON-serialisable dict: ``task``, ``planner``, ``seed``, ``settings``, ``goal``,
+        ``status``, ``success``, the paper's metrics (``path_length``, ``n_samples``,
+        ``tree_size``, ``n_invalid``, ``smoothness``), ``iterations``,
+        ``n_projection_failures``, ``goal_distance``, ``invalid_reasons``, ``path``, timings
+        ``planning_time_s``, ``evaluator_time_s``; with ``execution`` also ``executable``,
+        ``exec_reason``, ``exec_failed_segment``, ``task_error_mm``, ``end_support`` (the
+        physical support phase at the end) and ``execution_time_s``. A path that was not found
+        is not executed: ``executable`` False, ``exec_reason`` "no path", the rest None.
+
+    Raises:
+        RobotError: an unknown planner, a bad seed or goal.
+    """
+    settings = settings or PlannerSettings()
+    backend = backends.get(planner)  # a typo fails before any work
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+        raise RobotError(f"seed must be an integer in [0, 2**63); got {seed!r}")
+    goal_q = np.asarray(setup.goal if goal is None else goal, dtype=np.float64)
+    if goal_q.shape != (len(setup.start),) or not np.isfinite(goal_q).all():
+        raise RobotError(f"goal must be a finite ({len(setup.start)},) configuration; got {goal!r}")
+    dx = settings.step_scale * setup.step_size
+    t = lambda v: torch.tensor(v, dtype=torch.float64)  # noqa: E731
+    problem = PlanningProblem(
+        t(setup.start),
+        t(goal_q),
+        t(setup.lower),
+        t(setup.upper),
+        settings.tolerance_steps * dx,
+        names=tuple(robot.planning_joints),
+    )
+    result = backend(problem, evaluator, setup, settings, seed, {} if models is None else models)
+    m = result.metrics
+    rec = {
+        "task": setup.task,
+        "planner": planner,
+        "seed": seed,
+        "settings": settings.to_json(),
+        "goal": goal_q.tolist(),
+        "step_size": dx,
+        "status": result.status.value,
+        "success": result.success,
+        "path_length": m.path_length,
+        "n_samples": m.n_samples,
+        "tree_size": m.tree_size,
+        "n_invalid": m.n_invalid,
+        "smoothness": m.smoothness,
+        "iterations": m.iterations,
+        "n_projection_failures": m.n_projection_failures,
+        "planning_time_s": m.wall_time_s,
+        "evaluator_time_s": m.evaluator_time_s,
+        "goal_distance": result.goal_distance,
+        "invalid_reasons": dict(sorted(result.invalid_reasons.items())),
+        "path": result.path.tolist(),
+    }
+    if execution is not None:
+        rec.update(_execute(setup, result, robot, evaluator, execution, goal_q, target))
+    return json.loads(json.dumps(rec))  # plain JSON types (no numpy scalars)
+
+
+def _execute(setup, result, robot, evaluator, execution, goal_q, target) -> dict:
+    if not result.success:
+        return {"executable": False, "exec_reason": "no path", "exec_failed_segment": None,
+                "task_error_mm": None, "end_support": None, "execution_time_s": 0.0}  # fmt: skip
+    t0 = time.perf_counter()
+    if target is None:
+        target = swing_position(robot, goal_q, setup.stance)
+    target = np.asarray(target, dtype=np.float64)
+    if target.shape != (3,) or not np.isfinite(target).all():
+        raise RobotError(f"target must be a finite (3,) position [m]; got {target!r}")
+    res = execute(
+        robot,
+        result.path.numpy(),
+        execution,
+        evaluator,
+        target=target,
+        stance=setup.stance,
+        end_support=setup.end_support,
+    )
+    return {
+        "executable": bool(res.valid),
+        "exec_reason": res.reason,
+        "exec_failed_segment": res.failed_segment,
+        "task_error_mm": None if res.task_error is None else 1e3 * res.task_error,
+        "end_support": str(res.end_support),
+        "execution_time_s": time.perf_counter() - t0,
+    }
+
+
+def _config_key(d: Mapping | None) -> str:
+    return json.dumps(d or {}, sort_keys=True)
+
+
+def rollout_config(d: Mapping[str, Any] | None) -> RolloutConfig:
+    """A :class:`RolloutConfig` from a dict of its fields (missing: defaults, ``nthread=1``)."""
+    from ..sim.support import SupportThresholds
+
+    d = dict(d or {})
+    d.setdefault("nthread", 1)
+    if isinstance(d.get("support"), Mapping):
+        d["support"] = SupportThresholds(**d["support"])
+    try:
+        return RolloutConfig(**d)
+    except TypeError as e:
+        raise RobotError(f"bad rollout settings {sorted(d)}: {e}") from None
+
+
+def execution_config(d: Mapping[str, Any] | None) -> ExecutionConfig:
+    """An :class:`ExecutionConfig` from a dict of its fields (missing: defaults)."""
+    try:
+        return ExecutionConfig(**dict(d or {}))
+    except TypeError as e:
+        raise RobotError(f"bad execution settings {sorted(d or {})}: {e}") from None
+
+
+class TrialWorker(Worker):
+    """Runs trial jobs for :func:`robots.runner.run_jobs`.
+
+    ``setup(context)``: context is None or a dict with an optional ``"rollout"`` (the
+    :class:`RolloutConfig` fields as a dict, default ``RolloutConfig(nthread=1)``). It loads the
+    robot and sets torch to 1 thread.
+
+    ``run(job)``: ``job.params`` = ``{"setup": TaskSetup.to_json(), "planner": str,
+    "seed": int, "settings": dict (PlannerSettings fields; missing = defaults)}`` and
+    optionally ``"goal"`` (a configuration), ``"target"`` ((3,) [m]), ``"execution"``
+    (ExecutionConfig fields as a dict; null or missing = no execution; ``{}`` = defaults),
+    ``"rollout"`` (overrides the context's for this job) and ``"labels"`` (a dict copied
+    into the record first, e.g. ``{"trial": 3}``). Returns :func:`run_trial`'s record.
+    One evaluator is built per distinct rollout config, one model per checkpoint.
+    """
+
+    def setup(self, context: Any) -> None:
+        from ..khr2hv import load as load_robot
+
+        torch.set_num_threads(1)
+        ctx = dict(context or {})
+        self.robot = load_robot()
+        self.default_rollout = ctx.get("rollout")
+        self.evaluators: dict[str, RolloutEvaluator] = {}
+        self.models: dict = {}
+
+    def evaluator(self, rollout: Mapping | None) -> RolloutEvaluator:
+        key = _config_key(rollout)
+        if key not in self.evaluators:
+            self.evaluators[key] = RolloutEvaluator(self.robot, rollout_config(rollout))
+        return self.evaluators[key]
+
+    def run(self, job: Job) -> dict[str, Any]:
+        p = job.params
+        rollout = p.get("rollout") or self.default_rollout
+        execution = p.get("execution")
+        rec = run_trial(
+            TaskSetup.from_json(p["setup"]),
+            p["planner"],
+            int(p["seed"]),
+            PlannerSettings.from_json(p.get("settings")),
+            robot=self.robot,
+            evaluator=self.evaluator(rollout),
+            models=self.models,
+            goal=p.get("goal"),
+            execution=None if execution is None else execution_config(execution),
+            target=p.get("target"),
+        )
+        return {**dict(p.get("labels") or {}), **rec}
+
+    def close(self) -> None:
+        for ev in self.evaluators.values():
+            close = getattr(ev, "close", None)
+            if close is not None:
+                close()
+        self.evaluators.clear()
+        self.models.clear()
+
+
+__all__ = [
+    "PlannerSettings",
+    "TaskSetup",
+    "prepare_task",
+    "run_trial",
+    "swing_position",
+    "TrialWorker",
+    "rollout_config",
+    "execution_config",
+]
