@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+import os
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
+from typing import Any
 
 from torchmanifold import LSMLConfig
 
 from ..exceptions import RobotError
-from ..sim import RolloutConfig
+from ..sim import ExecutionConfig, RolloutConfig
+from .trial import PlannerSettings
 
 PAPER_TABLE1 = {  # seed Table 1: averages over 10 trials
     "path_length": {"step": (40.9, 38.0), "kick": (52.5, 49.4), "backstep": (47.2, 37.5)},
@@ -35,9 +39,11 @@ class ExperimentConfig:
     """One reproduction run of Table 1.
 
     Attributes:
-        tasks: tasks to plan, among "step", "kick", "backstep".
+        tasks: tasks to plan: shipped names ("step", "kick", "backstep", "walk") or
+            demonstration file paths; checked at construction (each must load; no duplicate
+            value or task name; at least one).
         trials: seeded trials per task and planner (10 in the paper).
-        seed: trial i of both planners uses planner seed ``seed + i``.
+        seed: trial i of both planners uses planner seed ``seed + i`` (an integer >= 0).
         max_iterations: iteration budget of every planning run.
         goal_bias: probability of sampling the goal (0.1 in the paper).
         tolerance_steps: goal tolerance in step lengths (1: the goal is one step away).
@@ -50,11 +56,15 @@ class ExperimentConfig:
             manifold (``ManifoldRRTConfig.manifold_tolerance``) [rad].
         planners: planners to run, names in the registry ``robots.experiments.backends``
             (the report compares "cRRT" with "mRRT").
-        workers: parallel processes running trials.
-        render: render one mRRT path per task as a filmstrip and a GIF.
-        out: results folder.
+        workers: parallel worker processes running trials (the default runner's).
+        render: render one mRRT execution per task as a filmstrip and a GIF.
+        out: results folder (written as one set, see :class:`robots.runner.ResultSet`).
+        cache_dir: model cache folder; None = ``<out's parent>/models`` (outside the swapped
+            results folder, shared by the experiments writing beside it).
         lsml: training settings of every task's manifold.
         rollout: the evaluator's settings.
+        execution: how every successful path is executed as one continuous motion (the table's
+            "executes" and "physical end error" rows); None skips the execution.
     """
 
     tasks: tuple[str, ...] = ("step", "kick", "backstep")
@@ -71,27 +81,94 @@ class ExperimentConfig:
     workers: int = 2
     render: bool = True
     out: Path = Path("results/table1")
+    cache_dir: Path | None = None
     lsml: LSMLConfig = field(default_factory=LSMLConfig)
     rollout: RolloutConfig = field(default_factory=lambda: RolloutConfig(nthread=1))
+    execution: ExecutionConfig | None = field(default_factory=ExecutionConfig)
 
     def __post_init__(self) -> None:
-        from ..demonstrations.tasks import TASKS
+        from ..demonstrations import as_task
 
-        for t in self.tasks:
-            if t not in TASKS:
-                raise RobotError(f"unknown task {t!r}; choose among {sorted(TASKS)}")
+        if isinstance(self.tasks, str | os.PathLike):
+            raise RobotError(f"tasks must be a sequence of names or paths; got {self.tasks!r}")
+        tasks = tuple(os.fspath(t) for t in self.tasks)
+        if not tasks:
+            raise RobotError("tasks must name at least one task (a shipped name or a file)")
+        names: dict[str, str] = {}
+        for t in tasks:
+            if tasks.count(t) > 1:
+                raise RobotError(f"task {t!r} is given twice")
+            try:
+                task = as_task(t)
+            except RobotError as e:
+                raise RobotError(f"task {t!r}: {e}") from None
+            if task.name in names:
+                raise RobotError(
+                    f"tasks {names[task.name]!r} and {t!r} are both named {task.name!r}"
+                )
+            names[task.name] = t
+        object.__setattr__(self, "tasks", tasks)
+        object.__setattr__(self, "planners", tuple(self.planners))
+        object.__setattr__(self, "out", Path(self.out))
+        if self.cache_dir is not None:
+            object.__setattr__(self, "cache_dir", Path(self.cache_dir))
         for name in ("trials", "max_iterations", "workers"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise RobotError(f"{name} must be an integer >= 1; got {v!r}")
-        if not 0 <= self.goal_bias <= 1:
-            raise RobotError(f"goal_bias must be in [0, 1]; got {self.goal_bias!r}")
+        s = self.seed
+        if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < 2**63 - self.trials:
+            raise RobotError(f"seed must be an integer in [0, 2**63 - trials); got {s!r}")
+        for name in ("bound_margin", "bound_floor"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise RobotError(f"{name} must be a finite number > 0; got {v!r}")
+            if not v > 0:
+                raise RobotError(f"{name} must be > 0; got {v!r}")
+        self.settings  # noqa: B018  (goal_bias, tolerance_steps, ...: checked there)
         from .backends import get
 
         if not self.planners:
             raise RobotError("planners must name at least one planner")
         for p in self.planners:
             get(p)  # an unknown name is an error here, before any work
-        for name in ("tolerance_steps", "bound_margin", "bound_floor", "manifold_tolerance"):
-            if not getattr(self, name) > 0:
-                raise RobotError(f"{name} must be > 0; got {getattr(self, name)!r}")
+            if self.planners.count(p) > 1:
+                raise RobotError(f"planner {p!r} is given twice")
+        if not isinstance(self.lsml, LSMLConfig):
+            raise RobotError(f"lsml must be an LSMLConfig; got {type(self.lsml).__name__}")
+        if not isinstance(self.rollout, RolloutConfig):
+            raise RobotError(f"rollout must be a RolloutConfig; got {type(self.rollout).__name__}")
+        if self.execution is not None and not isinstance(self.execution, ExecutionConfig):
+            raise RobotError(
+                f"execution must be an ExecutionConfig or None; got {type(self.execution).__name__}"
+            )
+
+    @property
+    def settings(self) -> PlannerSettings:
+        """The planner settings of every trial (:class:`PlannerSettings`)."""
+        return PlannerSettings(
+            goal_bias=self.goal_bias,
+            max_iterations=self.max_iterations,
+            tolerance_steps=self.tolerance_steps,
+            crrt_norm=self.crrt_norm,
+            manifold_tolerance=self.manifold_tolerance,
+        )
+
+    @property
+    def models_dir(self) -> Path:
+        """The model cache folder."""
+        return self.cache_dir if self.cache_dir is not None else self.out.parent / "models"
+
+    def to_json(self) -> dict[str, Any]:
+        """The config as JSON values (paths as strings)."""
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, Path):
+                v = str(v)
+            elif f.name in ("lsml", "rollout", "execution") and v is not None:
+                v = asdict(v)
+            elif isinstance(v, tuple):
+                v = list(v)
+            out[f.name] = v
+        return out

@@ -4,9 +4,9 @@ filmstrips and a report that says whether our direction agrees with the paper's.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import platform
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -29,9 +29,26 @@ def _fmt(v: float, metric: str) -> str:
     return f"{v:.4f}" if metric == "smoothness" else f"{v:.1f}"
 
 
+def _paper(metric: str, task: str, k: int) -> float | None:
+    """The paper's value of a metric for a task and planner (0: cRRT, 1: mRRT), or None."""
+    v = PAPER_TABLE1.get(metric, {}).get(task)
+    return None if v is None else v[k]
+
+
+EXEC_ROW = "Executes start to goal as one motion"
+ERROR_ROW = "Physical end error [mm] (median)"
+TIME_ROW = "Planning time [s]"
+
+
 def table_markdown(records: list[dict], tasks: tuple[str, ...]) -> str:
     """The layout of seed Table 1: our mean +- std over successful trials, the paper's value in
-    brackets."""
+    brackets where the paper has the task (not for ``walk`` or a user's task).
+
+    Below the paper's rows: successful trials; how many trials' paths executed start to goal
+    as one continuous motion (a trial without a path counts as not executed) and the median
+    physical end error of the swing foot over the executed paths [mm] (rows the paper does not
+    have; shown when the records carry an execution); and the mean planning time.
+    """
     head = "| Task | " + " | ".join(f"{t} {p}" for t in tasks for p in PLANNERS) + " |"
     lines = [head, "|---|" + "---|" * (2 * len(tasks))]
     for metric, label in METRIC_LABELS.items():
@@ -39,27 +56,38 @@ def table_markdown(records: list[dict], tasks: tuple[str, ...]) -> str:
         for t in tasks:
             for k, p in enumerate(PLANNERS):
                 mean, std, n = _stats(records, t, p, metric)
-                paper = PAPER_TABLE1[metric][t][k]
+                paper = _paper(metric, t, k)
                 ours = "n/a" if n == 0 else f"{_fmt(mean, metric)} ± {_fmt(std, metric)}"
-                cells.append(f"{ours} ({_fmt(paper, metric)})")
+                cells.append(ours if paper is None else f"{ours} ({_fmt(paper, metric)})")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    succ = []
+    succ, execd, err = [], [], []
     for t in tasks:
         for p in PLANNERS:
             rs = [r for r in records if r["task"] == t and r["planner"] == p]
             succ.append(f"{sum(r['success'] for r in rs)}/{len(rs)}")
+            execd.append(f"{sum(bool(r.get('executable')) for r in rs)}/{len(rs)}")
+            e = [r["task_error_mm"] for r in rs if r.get("task_error_mm") is not None]
+            err.append("n/a" if not e else f"{np.median(e):.1f}")
     lines.append("| Successful trials | " + " | ".join(succ) + " |")
+    if any("executable" in r for r in records):
+        lines.append(f"| {EXEC_ROW} | " + " | ".join(execd) + " |")
+        lines.append(f"| {ERROR_ROW} | " + " | ".join(err) + " |")
     wall = []
     for t in tasks:
         for p in PLANNERS:
-            rs = [r["wall_time_s"] for r in records if r["task"] == t and r["planner"] == p]
-            wall.append(f"{np.mean(rs):.1f}")
-    lines.append("| Planning time [s] | " + " | ".join(wall) + " |")
+            rs = [_planning_time(r) for r in records if r["task"] == t and r["planner"] == p]
+            wall.append(f"{np.mean(rs):.1f}" if rs else "n/a")
+    lines.append(f"| {TIME_ROW} | " + " | ".join(wall) + " |")
     return "\n".join(lines)
 
 
+def _planning_time(r: dict) -> float:
+    return r["planning_time_s"] if "planning_time_s" in r else r["wall_time_s"]
+
+
 def relative_changes(records: list[dict], tasks: tuple[str, ...]) -> dict:
-    """mRRT versus cRRT, per task and pooled as the paper pools them (sums over tasks)."""
+    """mRRT versus cRRT, per task and pooled as the paper pools them (sums over tasks); the
+    paper's pooled values over the tasks it has (None if none)."""
     out = {"per_task": {}, "pooled": {}, "paper_pooled": {}}
     for metric in ("n_invalid", "n_samples", "path_length", "tree_size"):
         ours_c = ours_m = paper_c = paper_m = 0.0
@@ -67,10 +95,11 @@ def relative_changes(records: list[dict], tasks: tuple[str, ...]) -> dict:
             c, m = _stats(records, t, "cRRT", metric)[0], _stats(records, t, "mRRT", metric)[0]
             out["per_task"].setdefault(t, {})[metric] = (m - c) / c if c else float("nan")
             ours_c, ours_m = ours_c + c, ours_m + m
-            pc, pm = PAPER_TABLE1[metric][t]
-            paper_c, paper_m = paper_c + pc, paper_m + pm
+            pc, pm = _paper(metric, t, 0), _paper(metric, t, 1)
+            if pc is not None:
+                paper_c, paper_m = paper_c + pc, paper_m + pm
         out["pooled"][metric] = ours_m / ours_c if ours_c else float("nan")
-        out["paper_pooled"][metric] = paper_m / paper_c
+        out["paper_pooled"][metric] = paper_m / paper_c if paper_c else None
     return out
 
 
@@ -88,7 +117,8 @@ def bar_chart(records: list[dict], tasks: tuple[str, ...], path: Path) -> None:
             stats = [_stats(records, t, p, metric) for t in tasks]
             means, stds = [s[0] for s in stats], [s[1] for s in stats]
             ax.bar(x + (k - 0.5) * 0.38, means, 0.38, yerr=stds, capsize=3, color=colour, label=p)
-            paper = [PAPER_TABLE1[metric][t][k] for t in tasks]
+            paper = [_paper(metric, t, k) for t in tasks]
+            paper = [np.nan if v is None else v for v in paper]
             ax.plot(
                 x + (k - 0.5) * 0.38, paper, "k_", ms=14, mew=2, label="paper" if k == 0 else None
             )
@@ -100,13 +130,25 @@ def bar_chart(records: list[dict], tasks: tuple[str, ...], path: Path) -> None:
     plt.close(fig)
 
 
-def render_paths(records: list[dict], tasks: tuple[str, ...], out: Path) -> dict[str, str]:
-    """A filmstrip PNG and a GIF of the first successful mRRT path of each task."""
+def render_executions(
+    records: list[dict], tasks: tuple[str, ...], cfg: ExperimentConfig, setups: dict, path_for
+) -> dict[str, str]:
+    """A filmstrip PNG and a GIF of the continuous execution of the first successful mRRT path
+    of each task (the recorded physical motion, not the planned vertices).
+
+    Args:
+        path_for: file name -> path to write (e.g. :meth:`robots.runner.ResultSet.path`).
+
+    Returns:
+        {task: filmstrip file name}.
+    """
     from ..khr2hv import load
-    from ..render import Renderer, render_path
+    from ..render import Renderer, render_execution
+    from ..sim import ExecutionConfig, RolloutEvaluator, execute
 
     robot = load()
     renderer = Renderer(robot, width=240, height=240)
+    ev = RolloutEvaluator(robot, cfg.rollout)
     made = {}
     try:
         for t in tasks:
@@ -116,39 +158,74 @@ def render_paths(records: list[dict], tasks: tuple[str, ...], out: Path) -> dict
             )
             if rec is None:
                 continue
-            png, gif = out / f"filmstrip_{t}.png", out / f"mrrt_{t}.gif"
-            render_path(
-                robot, np.array(rec["path"]), png, gif, n_frames=6, stance="r", renderer=renderer
-            )
-            made[t] = png.name
+            s = setups[t]
+            res = execute(robot, np.array(rec["path"]), cfg.execution or ExecutionConfig(), ev,
+                          stance=s["stance"], end_support=s["end_support"])  # fmt: skip
+            png, gif = f"filmstrip_{t}.png", f"mrrt_{t}.gif"
+            render_execution(robot, res, path_for(png), path_for(gif), n_frames=6,
+                             renderer=renderer)  # fmt: skip
+            made[t] = png
     finally:
         renderer.close()
+        close = getattr(ev, "close", None)
+        if close is not None:
+            close()
     return made
 
 
-def write(results: dict, cfg: ExperimentConfig) -> Path:
-    """Write the results folder and return the report's path."""
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
-    records, tasks = results["records"], cfg.tasks
-    fields = [k for k in records[0] if k not in ("path", "invalid_reasons")]
-    with open(out / "trials.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=fields + ["invalid_reasons"])
-        w.writeheader()
-        for r in records:
-            w.writerow(
-                {**{k: r[k] for k in fields}, "invalid_reasons": json.dumps(r["invalid_reasons"])}
-            )
-    cfg_json = {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
-    (out / "trials.json").write_text(json.dumps({"config": cfg_json, **results}, indent=1))
+def trials_csv(records: list[dict]) -> str:
+    """One row per trial: every scalar field, ``invalid_reasons`` as JSON (no path)."""
+    fields = [k for k in records[0] if k not in ("path", "invalid_reasons", "goal", "settings")]
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=fields + ["invalid_reasons"], lineterminator="\n")
+    w.writeheader()
+    for r in records:
+        w.writerow({**{k: r.get(k) for k in fields},
+                    "invalid_reasons": json.dumps(r["invalid_reasons"])})  # fmt: skip
+    return buf.getvalue()
+
+
+def write_set(results: dict, cfg: ExperimentConfig, rs, t0: float | None = None) -> Path:
+    """Write the results into a :class:`robots.runner.ResultSet` and commit it (report last).
+
+    Args:
+        results: from :func:`robots.experiments.table1.run` (``config``, ``setups``,
+            ``records``, ``prepare_time_s``; ``total_time_s`` is filled in here from ``t0``).
+        cfg: the experiment's settings.
+        rs: the open result set.
+        t0: ``time.perf_counter()`` at the run's start, for the total time.
+
+    Returns:
+        The report's path in the committed folder.
+    """
+    import time
+
+    records = results["records"]
+    tasks = tuple(results["setups"])
+    rs.write_text("trials.csv", trials_csv(records))
     table = table_markdown(records, tasks)
-    (out / "table1.md").write_text(table + "\n")
+    rs.write_text("table1.md", table + "\n")
     rel = relative_changes(records, tasks)
-    bar_chart(records, tasks, out / "bars.png")
-    strips = render_paths(records, tasks, out) if cfg.render else {}
-    report = _report_text(results, cfg, table, rel, strips)
-    (out / "report.md").write_text(report)
-    return out / "report.md"
+    bar_chart(records, tasks, rs.path("bars.png"))
+    strips = (
+        render_executions(records, tasks, cfg, results["setups"], rs.path) if cfg.render else {}
+    )
+    if t0 is not None:
+        results["total_time_s"] = time.perf_counter() - t0
+    rs.write_text("trials.json", json.dumps(results, indent=1))
+    out = rs.commit(_report_text(results, cfg, table, rel, strips))
+    return out / rs.report_name
+
+
+def write(results: dict, cfg: ExperimentConfig) -> Path:
+    """The report's path. :func:`robots.experiments.table1.run` already writes the folder; for
+    results from elsewhere, write them as a new result set in ``cfg.out``."""
+    if "report" in results:
+        return Path(results["report"])
+    from ..runner import ResultSet
+
+    with ResultSet(cfg.out) as rs:
+        return write_set(results, cfg, rs)
 
 
 def _direction(ours: float, paper: float) -> str:
@@ -184,25 +261,46 @@ def _findings(records: list[dict], cfg: ExperimentConfig) -> list[str]:
             )
             + ".",
         ]
-    t_c = np.mean([r["wall_time_s"] for r in records if r["planner"] == "cRRT"])
-    t_m = np.mean([r["wall_time_s"] for r in records if r["planner"] == "mRRT"])
-    e_m = np.mean(
-        [r["evaluator_time_s"] / max(r["n_samples"], 1) for r in records if r["planner"] == "mRRT"]
-    )
-    it_m = np.mean(
-        [
-            (r["wall_time_s"] - r["evaluator_time_s"]) / max(r["iterations"], 1)
-            for r in records
-            if r["planner"] == "mRRT"
+    rm = [r for r in records if r["planner"] == "mRRT"]
+    rc = [r for r in records if r["planner"] == "cRRT"]
+    if rm and rc:
+        t_c = np.mean([_planning_time(r) for r in rc])
+        t_m = np.mean([_planning_time(r) for r in rm])
+        e_m = np.mean([r["evaluator_time_s"] / max(r["n_samples"], 1) for r in rm])
+        it_m = np.mean(
+            [(_planning_time(r) - r["evaluator_time_s"]) / max(r["iterations"], 1) for r in rm]
+        )
+        out += [
+            "",
+            f"- Planning time: mRRT takes {t_m / t_c:.1f}x cRRT's per run. Its planner overhead is "
+            f"{it_m * 1e3:.1f} ms per iteration, against {e_m * 1e3:.1f} ms per MuJoCo expansion "
+            "(see benchmarks/bench_planners.py).",
         ]
-    )
-    out += [
-        "",
-        f"- Wall time: mRRT takes {t_m / t_c:.1f}x cRRT's per run. Its planner overhead is "
-        f"{it_m * 1e3:.1f} ms per iteration (snakes for GEODESIC_D, STEP and the goal test, relaxed in torch), "
-        f"against {e_m * 1e3:.1f} ms per MuJoCo expansion: here the manifold operations, not the physics, "
-        "dominate (see benchmarks/bench_planners.py).",
-    ]
+    if any("executable" in r for r in records):
+        out += ["", "- Continuous execution (rows the paper does not have): every successful path "
+                "was played from a static start as one motion (`robots.sim.execute`, "
+                "`ExecutionConfig` defaults: each segment timed from the servo speed limit, no "
+                "re-placement between segments, judged over the whole motion by the evaluator's "
+                "thresholds, then a final hold). The end error is the physical swing-sole position "
+                "against where the goal configuration puts it, in the stance frame."]  # fmt: skip
+        for p in PLANNERS:
+            bad = [r for r in records if r["planner"] == p and r["success"] and not r["executable"]]
+            if bad:
+                why: dict = {}
+                for r in bad:
+                    why[r["exec_reason"]] = why.get(r["exec_reason"], 0) + 1
+                out.append(f"  {p}: {len(bad)} found paths did not execute ("
+                           + ", ".join(f"{k}: {v}" for k, v in why.items()) + ").")  # fmt: skip
+    tasks = list(dict.fromkeys(r["task"] for r in records))
+    if "walk" in tasks and "step" in tasks:
+        rel = relative_changes(records, ("step", "walk"))["per_task"]
+        s_smp, w_smp = -rel["step"]["n_samples"], -rel["walk"]["n_samples"]
+        s_inv, w_inv = -rel["step"]["n_invalid"], -rel["walk"]["n_invalid"]
+        verdict = "larger" if (w_smp > s_smp and w_inv > s_inv) else "not larger on both"
+        out += ["", f"- Long horizon: mRRT's saving in samples is {w_smp:.1%} on walk against "
+                f"{s_smp:.1%} on step, in invalid samples {w_inv:.1%} against {s_inv:.1%}: "
+                f"{verdict}, where the paper expects the advantage to grow with the task's "
+                "extent."]  # fmt: skip
     return out
 
 
@@ -210,11 +308,14 @@ def _report_text(results, cfg, table, rel, strips) -> str:
     records = results["records"]
     inv, smp = rel["pooled"]["n_invalid"], rel["pooled"]["n_samples"]
     p_inv, p_smp = rel["paper_pooled"]["n_invalid"], rel["paper_pooled"]["n_samples"]
+    paper_note = (
+        "" if p_inv is not None else " The paper has none of these tasks, so no comparison."
+    )
     lines = [
         "# Table 1 reproduction: cRRT versus mRRT on the KHR-2HV",
         "",
         f"{cfg.trials} seeded trials per task and planner; machine: {platform.processor() or platform.machine()}, "
-        f"{cfg.workers} worker processes; total time {results['total_time_s'] / 60:.1f} min "
+        f"{results.get('runner', {}).get('workers', cfg.workers)} workers; total time {results['total_time_s'] / 60:.1f} min "
         f"(training and setup {results['prepare_time_s']:.1f} s).",
         "",
         "Cells: our mean ± standard deviation over successful trials (the paper's value in brackets).",
@@ -223,10 +324,12 @@ def _report_text(results, cfg, table, rel, strips) -> str:
         "",
         "## mRRT versus cRRT",
         "",
-        f"- Invalid samples, pooled over tasks as in the paper: mRRT needs {inv:.1%} of cRRT's "
-        f"(paper: {p_inv:.1%}), {_direction(inv, p_inv)}.",
-        f"- Planning steps (samples), pooled: mRRT needs {smp:.1%} of cRRT's, a change of {smp - 1:+.1%} "
-        f"(paper: {p_smp - 1:+.1%}), {_direction(smp, p_smp)}.",
+        f"- Invalid samples, pooled over tasks as in the paper: mRRT needs {inv:.1%} of cRRT's"
+        + ("." if p_inv is None else f" (paper: {p_inv:.1%}), {_direction(inv, p_inv)}."),
+        f"- Planning steps (samples), pooled: mRRT needs {smp:.1%} of cRRT's, a change of {smp - 1:+.1%}"
+        + ("." if p_smp is None else f" (paper: {p_smp - 1:+.1%}), {_direction(smp, p_smp)}."),
+        "",
+        "The paper's pooled values are over the tasks it has (step, kick, backstep)." + paper_note,
         "",
     ]
     lines += _findings(records, cfg)
@@ -244,7 +347,7 @@ def _report_text(results, cfg, table, rel, strips) -> str:
     for t, s in results["setups"].items():
         tr = s["training"]
         lines.append(
-            f"| {t} | {s['step_size']:.4f} | {s['tolerance']:.4f} | {tr['heldout_error']:.2e} | {tr['cached']} |"
+            f"| {t} | {s['step_size']:.4f} | {cfg.tolerance_steps * s['step_size']:.4f} | {tr['heldout_error']:.2e} | {tr['cached']} |"
         )
     reasons: dict = {}
     for r in records:
@@ -278,7 +381,7 @@ def _report_text(results, cfg, table, rel, strips) -> str:
     ]
     for t, png in strips.items():
         lines += [
-            f"mRRT path, {t} (trial {next(r['trial'] for r in records if r['task'] == t and r['planner'] == 'mRRT' and r['success'])}):",
+            f"mRRT path executed as one motion, {t} (trial {next(r['trial'] for r in records if r['task'] == t and r['planner'] == 'mRRT' and r['success'])}):",
             "",
             f"![{t}]({png})",
             "",

@@ -1,194 +1,146 @@
-"""Run the Table 1 experiment: train (or load) each task's manifold, then cRRT and mRRT trials
-in parallel processes on the MuJoCo evaluator."""
+"""Run the Table 1 experiment: train (or load) each task's manifold, run the cRRT and mRRT trials
+through the sweep runner (:mod:`robots.runner`), execute every found path as one continuous
+motion, and write the results folder as one set."""
 
 from __future__ import annotations
 
-import hashlib
-import json
-import multiprocessing as mp
+import dataclasses
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import asdict
+from typing import Any
 
-import numpy as np
-import torch
-from tqdm.auto import tqdm
-
-import torchmanifold
-from planners import PlanningProblem, neighbour_step_size
-
-from ..demonstrations import load as load_demos
-from ..khr2hv import load as load_robot
-from ..sim import RolloutEvaluator
-from . import backends
+from ..exceptions import RobotError
+from ..runner import Job, ResultSet, RunnerConfig, run_jobs
 from .config import ExperimentConfig
+from .trial import TaskSetup, TrialWorker, prepare_task
 
 
-@dataclass
-class TaskSetup:
-    """Everything the trials of one task share.
+def job_id(task: str, planner: str, trial: int) -> str:
+    """The id of one trial's job: ``"<task>/<planner>/trial-003"``."""
+    return f"{task}/{planner}/trial-{trial:03d}"
 
-    Attributes:
-        task: task name.
-        checkpoint: path of the trained manifold.
-        step_size: dx, the mean geodesic distance between neighbouring training points [rad].
-        start, goal: (dim,) the original demonstration's first and last point.
-        lower, upper: (dim,) sampling box.
-        tolerance: goal tolerance [rad].
-        training: summary of the LSML training (or of the cached one).
+
+def make_jobs(cfg: ExperimentConfig, setups: dict[str, TaskSetup]) -> list[Job]:
+    """One job per task x trial x planner (in that order).
+
+    A job's params hold the task's setup without its training summary (which records times and
+    whether the model came from the cache, and would make a resumed run's jobs differ), the
+    planner, the seed ``cfg.seed + trial``, the planner settings, the execution settings and
+    the label ``{"trial": i}``.
     """
-
-    task: str
-    checkpoint: str
-    step_size: float
-    start: list[float]
-    goal: list[float]
-    lower: list[float]
-    upper: list[float]
-    tolerance: float
-    training: dict
-
-
-def _cache_key(demos, cfg: ExperimentConfig) -> str:
-    """Hash of the demonstrations, the LSML config and torchmanifold's source: a model trained
-    by other code, even one differing only in rounding, is never reused."""
-    h = hashlib.sha256()
-    h.update(json.dumps([t.tolist() for t in demos.trajectories]).encode())
-    h.update(repr(cfg.lsml).encode())
-    for src in sorted(Path(torchmanifold.__file__).parent.glob("*.py")):
-        h.update(src.read_bytes())
-    return h.hexdigest()[:16]
+    settings = cfg.settings.to_json()
+    execution = None if cfg.execution is None else asdict(cfg.execution)
+    jobs = []
+    for name, setup in setups.items():
+        sj = dict(setup.to_json(), training={})
+        for trial in range(cfg.trials):
+            for planner in cfg.planners:
+                params = {
+                    "setup": sj,
+                    "planner": planner,
+                    "seed": cfg.seed + trial,
+                    "settings": settings,
+                    "execution": execution,
+                    "labels": {"trial": trial},
+                }
+                jobs.append(Job(job_id(name, planner, trial), params))
+    return jobs
 
 
-def prepare_task(task: str, cfg: ExperimentConfig, robot) -> TaskSetup:
-    """Train the task's manifold on its three demonstrations, or load the checkpoint saved for
-    the same data and LSML config; derive the step size, problem and sampling box."""
-    demos = load_demos(task)
-    trajs = [torch.tensor(t) for t in demos.trajectories]
-    path = Path(cfg.out) / "models" / f"{task}-{_cache_key(demos, cfg)}.safetensors"
-    if path.is_file():
-        model = torchmanifold.load(path)
-        training = dict(torchmanifold.read_metadata(path)["extra"]["training"], cached=True)
-    else:
-        model, rep = torchmanifold.fit_lsml(trajs, cfg.lsml)
-        training = {
-            "heldout_error": rep.heldout_error,
-            "train_error": rep.train_error,
-            "n_pairs": rep.n_pairs,
-            "n_cross_pairs": rep.n_cross_pairs,
-            "time_s": rep.time_s,
-            "cached": False,
-        }
-        torchmanifold.save(
-            model, path, extra={"task": task, "training": training, "lsml": asdict(cfg.lsml)}
+def prepare(cfg: ExperimentConfig, robot=None, progress: bool = False) -> dict[str, TaskSetup]:
+    """Each task's setup, keyed by task name (trains or loads the cached manifolds)."""
+    if robot is None:
+        from ..khr2hv import load as load_robot
+
+        robot = load_robot()
+    setups = {}
+    for t in cfg.tasks:
+        if progress:
+            print(f"preparing task {t} (training or loading its manifold)", flush=True)
+        s = prepare_task(
+            t,
+            cfg.models_dir,
+            lsml=cfg.lsml,
+            robot=robot,
+            bound_margin=cfg.bound_margin,
+            bound_floor=cfg.bound_floor,
         )
-    dx = neighbour_step_size(model, trajs)
-    allq = np.concatenate(demos.trajectories)
-    lo, hi = allq.min(0), allq.max(0)
-    pad = np.maximum(cfg.bound_margin * (hi - lo), cfg.bound_floor)
-    lower = np.maximum(lo - pad, robot.planning_lower)
-    upper = np.minimum(hi + pad, robot.planning_upper)
-    return TaskSetup(
-        task,
-        str(path),
-        dx,
-        demos.start.tolist(),
-        demos.goal.tolist(),
-        lower.tolist(),
-        upper.tolist(),
-        cfg.tolerance_steps * dx,
-        training,
-    )
+        setups[s.task] = s
+    return setups
 
 
-_WORKER: dict = {}
+def run(
+    cfg: ExperimentConfig,
+    *,
+    runner: RunnerConfig | None = None,
+    resume: bool = False,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run Table 1 and write its results folder ``cfg.out`` as one set.
 
+    The folder is checked (and locked against a second run) before any training. Trial records
+    stream to ``<out's parent>/.<out's name>.work/records.jsonl`` as they finish, so an
+    interrupted run resumes with ``resume=True``. The files (``trials.csv``, ``trials.json``,
+    ``table1.md``, ``bars.png``, filmstrips and GIFs, ``records.jsonl``, ``result_set.json``)
+    and the report ``report.md``, written last, are swapped in together: a reader never sees
+    files of two runs.
 
-def _init_worker(rollout_cfg) -> None:
-    torch.set_num_threads(1)
-    robot = load_robot()
-    _WORKER["robot"] = robot
-    _WORKER["evaluator"] = RolloutEvaluator(robot, rollout_cfg)
-    _WORKER["models"] = {}
+    Args:
+        cfg: the experiment's settings.
+        runner: how to run the trials (backend, workers, address, retries); its
+            ``records_path``, ``resume`` and ``progress`` are set by this function. Default:
+            the local backend with ``cfg.workers`` workers.
+        resume: keep the finished trials of an interrupted run with the same jobs.
+        progress: print what is being prepared and show the runner's progress bar.
 
+    Returns:
+        ``{"config", "setups", "records", "prepare_time_s", "total_time_s", "run_id",
+        "report"}``: the records are :func:`run_trial`'s plus ``trial``, in task, planner,
+        trial order; ``report`` is the report's path.
 
-def run_trial(setup: TaskSetup, planner: str, trial: int, cfg: ExperimentConfig) -> dict:
-    """One planning run; returns a JSON-serialisable record (metrics and path)."""
-    ev = _WORKER["evaluator"]
-    t = lambda v: torch.tensor(v, dtype=torch.float64)  # noqa: E731
-    problem = PlanningProblem(
-        t(setup.start),
-        t(setup.goal),
-        t(setup.lower),
-        t(setup.upper),
-        setup.tolerance,
-        names=_WORKER["robot"].planning_joints,
-    )
-    seed = cfg.seed + trial
-    result = backends.get(planner)(problem, ev, setup, cfg, seed, _WORKER["models"])
-    m = result.metrics
-    return {
-        "task": setup.task,
-        "planner": planner,
-        "trial": trial,
-        "seed": seed,
-        "status": result.status.value,
-        "success": result.success,
-        "path_length": m.path_length,
-        "n_samples": m.n_samples,
-        "tree_size": m.tree_size,
-        "n_invalid": m.n_invalid,
-        "smoothness": m.smoothness,
-        "iterations": m.iterations,
-        "n_projection_failures": m.n_projection_failures,
-        "wall_time_s": m.wall_time_s,
-        "evaluator_time_s": m.evaluator_time_s,
-        "goal_distance": result.goal_distance,
-        "invalid_reasons": dict(result.invalid_reasons),
-        "path": result.path.tolist(),
-    }
+    Raises:
+        robots.runner.OutputDirError: ``cfg.out`` is unusable or in use (before any work).
+        robots.runner.RunInterrupted: SIGINT/SIGTERM; the finished trials stay for a resume.
+        RobotError: a trial failed (its traceback in the message).
+    """
+    from . import report
 
-
-def _run_local(jobs, cfg):
-    _init_worker(cfg.rollout)
-    for job in jobs:
-        yield run_trial(*job, cfg)
-
-
-def run(cfg: ExperimentConfig, progress: bool = True) -> dict:
-    """Prepare every task, run all trials, and return setups, records and timing."""
     t0 = time.perf_counter()
-    robot = load_robot()
-    setups = {task: prepare_task(task, cfg, robot) for task in cfg.tasks}
-    t_prep = time.perf_counter() - t0
-    jobs = [
-        (setups[task], planner, trial)
-        for task in cfg.tasks
-        for trial in range(cfg.trials)
-        for planner in cfg.planners
-    ]
-    records = []
-    bar = tqdm(total=len(jobs), desc="trials", disable=not progress)
-    if cfg.workers == 1:
-        for rec in _run_local(jobs, cfg):
-            records.append(rec)
-            bar.update()
-    else:
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(
-            cfg.workers, mp_context=ctx, initializer=_init_worker, initargs=(cfg.rollout,)
-        ) as ex:
-            futures = [ex.submit(run_trial, *job, cfg) for job in jobs]
-            for f in as_completed(futures):
-                records.append(f.result())
-                bar.update()
-                bar.set_postfix_str(f"{records[-1]['task']} {records[-1]['planner']}")
-    bar.close()
-    records.sort(key=lambda r: (cfg.tasks.index(r["task"]), r["planner"], r["trial"]))
-    return {
-        "setups": {k: asdict(v) for k, v in setups.items()},
-        "records": records,
-        "prepare_time_s": t_prep,
-        "total_time_s": time.perf_counter() - t0,
-    }
+    with ResultSet(cfg.out) as rs:  # checks --out before any training
+        setups = prepare(cfg, progress=progress)
+        t_prep = time.perf_counter() - t0
+        jobs = make_jobs(cfg, setups)
+        base = runner or RunnerConfig(workers=cfg.workers)
+        rc = dataclasses.replace(
+            base, records_path=rs.records_path, resume=resume, progress=progress
+        )
+        summary = run_jobs(jobs, TrialWorker, rc, context={"rollout": asdict(cfg.rollout)})
+        if summary.failures:
+            f = summary.failures[0]
+            raise RobotError(
+                f"{summary.n_failed} of {summary.n_jobs} trials failed; first, {f.job_id}:\n"
+                f"{f.error}"
+            )
+        order = {j.id: k for k, j in enumerate(jobs)}
+        names = list(setups)
+        records = [r.record for r in sorted(summary.records, key=lambda r: order[r.job_id])]
+        records.sort(key=lambda r: (names.index(r["task"]), r["planner"], r["trial"]))
+        results = {
+            "config": cfg.to_json(),
+            "setups": {k: v.to_json() for k, v in setups.items()},
+            "records": records,
+            "prepare_time_s": t_prep,
+            "total_time_s": 0.0,
+            "run_id": rs.run_id,
+            "runner": {
+                "backend": rc.backend,
+                "workers": rc.workers,
+                "n_resumed": summary.n_resumed,
+            },  # fmt: skip
+        }
+        path = report.write_set(results, cfg, rs, t0=t0)
+    results["report"] = str(path)
+    return results
+
+
+__all__ = ["run", "prepare", "make_jobs", "job_id"]

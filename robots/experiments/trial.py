@@ -266,6 +266,41 @@ def swing_position(robot, q, stance: str = "r") -> np.ndarray:
     return relative_swing(feet, stance)[0]
 
 
+def smoothness(path: np.ndarray) -> float:
+    """:func:`planners.metrics.smoothness_nrmse` (the mean nRMSE of a cubic fit per joint,
+    normalised by the joint's range over the path) computed without LAPACK.
+
+    The planner's value comes from ``torch.linalg.lstsq``, whose MKL kernels can differ in the
+    last bit between processes (memory alignment), which would make records depend on the
+    worker count. Here the cubic basis is orthonormalised by modified Gram-Schmidt with
+    NumPy's elementwise operations and pairwise sums, which give the same bits in any process;
+    the value equals the planner's to rounding (about 1e-16).
+
+    Args:
+        path: (T, D) path.
+    """
+    p = np.asarray(path, dtype=np.float64)
+    t = p.shape[0]
+    if t <= 4:
+        return 0.0
+    s = np.linspace(0.0, 1.0, t)
+    basis = []
+    for k in range(4):
+        v = s**k
+        for q in basis:
+            v = v - (q * v).sum() * q
+        basis.append(v / np.sqrt((v * v).sum()))
+    resid = p.copy()
+    for q in basis:
+        resid = resid - q[:, None] * (q[:, None] * p).sum(0)[None, :]
+    rmse = np.sqrt((resid * resid).mean(0))  # (D,)
+    r = p.max(0) - p.min(0)
+    moving = r > 0
+    if not moving.any():
+        return 0.0
+    return float((rmse[moving] / r[moving]).mean())
+
+
 def run_trial(
     setup: TaskSetup,
     planner: str,
@@ -298,7 +333,7 @@ def run_trial(
     Returns:
         A JSON-serialisable dict: ``task``, ``planner``, ``seed``, ``settings``, ``goal``,
         ``status``, ``success``, the paper's metrics (``path_length``, ``n_samples``,
-        ``tree_size``, ``n_invalid``, ``smoothness``), ``iterations``,
+        ``tree_size``, ``n_invalid``, ``smoothness`` (see :func:`smoothness`)), ``iterations``,
         ``n_projection_failures``, ``goal_distance``, ``invalid_reasons``, ``path``, timings
         ``planning_time_s``, ``evaluator_time_s``; with ``execution`` also ``executable``,
         ``exec_reason``, ``exec_failed_segment``, ``task_error_mm``, ``end_support`` (the
@@ -340,7 +375,7 @@ def run_trial(
         "n_samples": m.n_samples,
         "tree_size": m.tree_size,
         "n_invalid": m.n_invalid,
-        "smoothness": m.smoothness,
+        "smoothness": smoothness(result.path.numpy()),  # the planner's, reproducibly
         "iterations": m.iterations,
         "n_projection_failures": m.n_projection_failures,
         "planning_time_s": m.wall_time_s,
@@ -474,6 +509,7 @@ __all__ = [
     "prepare_task",
     "run_trial",
     "swing_position",
+    "smoothness",
     "TrialWorker",
     "rollout_config",
     "execution_config",
