@@ -1,0 +1,110 @@
+"""Table 1 through the sweep runner: the same records on 1 and 2 workers, --out checked before
+any training, results swapped in as one set, an interrupted run resumed; and (slow) the default
+run reproduces the README's Table 1."""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from robots.experiments import ExperimentConfig, table1
+from robots.experiments import report as report_mod
+from robots.runner import OutputDirError, strip_timings
+from robots.runner.results import read_result_set
+
+README = Path(__file__).parents[2] / "README.md"
+
+
+@pytest.fixture(scope="module")
+def models(tmp_path_factory):
+    return tmp_path_factory.mktemp("models")  # one model cache for the module's runs
+
+
+@pytest.fixture
+def tiny(tmp_path, models):
+    def make(name, **kw):
+        base = dict(tasks=("step",), trials=1, max_iterations=300, render=False,
+                    cache_dir=models, out=tmp_path / name)  # fmt: skip
+        return ExperimentConfig(**{**base, **kw})
+
+    return make
+
+
+def test_records_identical_for_one_and_two_workers(tmp_path, tiny):
+    one = table1.run(tiny("w1", workers=1, trials=2), progress=False)
+    two = table1.run(tiny("w2", workers=2, trials=2), progress=False)
+    assert len(one["records"]) == 4 and one["runner"]["workers"] == 1
+    assert two["runner"]["workers"] == 2
+    assert strip_timings(one["records"]) == strip_timings(two["records"])
+    on_disk = json.loads((tmp_path / "w2" / "trials.json").read_text())["records"]
+    assert strip_timings(on_disk) == strip_timings(two["records"])
+
+
+def test_out_is_checked_before_any_training(tmp_path, monkeypatch, tiny):
+    def boom(*a, **k):
+        raise AssertionError("trained before checking --out")
+
+    monkeypatch.setattr(table1, "prepare_task", boom)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(OutputDirError, match="is a file"):
+        table1.run(tiny("file"), progress=False)
+
+
+def test_results_are_one_set_and_an_interrupted_run_resumes(tmp_path, monkeypatch, tiny):
+    cfg = tiny("out", workers=1)
+    first = table1.run(cfg, progress=False)
+    out = tmp_path / "out"
+    manifest = read_result_set(out)
+    assert manifest["run_id"] == first["run_id"] and manifest["report"] == "report.md"
+    assert {"trials.csv", "trials.json", "table1.md", "bars.png"} <= set(manifest["files"])
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def killed(*a, **k):
+        raise KeyboardInterrupt  # the run dies while writing its files
+
+    monkeypatch.setattr(report_mod, "bar_chart", killed)
+    with pytest.raises(KeyboardInterrupt):
+        table1.run(cfg, progress=False)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # the old set, untouched
+    assert not list(tmp_path.glob(".out.staging-*"))
+    monkeypatch.undo()
+    again = table1.run(cfg, resume=True, progress=False)
+    assert again["runner"]["n_resumed"] == 2  # the trials of the killed run were kept
+    assert strip_timings(again["records"]) == strip_timings(first["records"])
+    assert read_result_set(out)["run_id"] == again["run_id"] != first["run_id"]
+
+
+def test_table_for_a_task_without_paper_values(tmp_path, tiny):
+    res = table1.run(tiny("walk", tasks=("walk",), max_iterations=30), progress=False)
+    table = (tmp_path / "walk" / "table1.md").read_text()
+    assert "walk cRRT" in table
+    assert not any("(" in c for row in _markdown_table(table)[2:] for c in row[1:])  # no paper
+    assert "Executes start to goal as one motion" in table
+    assert len(res["records"]) == 2
+
+
+def _markdown_table(text: str) -> list[list[str]]:
+    return [[c.strip() for c in line.strip().strip("|").split("|")]
+            for line in text.strip().splitlines() if line.strip().startswith("|")]  # fmt: skip
+
+
+def readme_table1() -> str:
+    """The README's Table 1, between ``<!-- table1:begin -->`` and ``<!-- table1:end -->``."""
+    m = re.search(r"<!-- table1:begin -->(.*?)<!-- table1:end -->", README.read_text(), re.S)
+    if m is None:
+        pytest.fail("README.md has no <!-- table1:begin --> ... <!-- table1:end --> markers")
+    return m.group(1)
+
+
+@pytest.mark.slow
+def test_default_run_reproduces_the_readme_table(tmp_path):
+    """A fresh default run (3 tasks x 2 planners x 10 trials, 2 workers) gives the README's
+    Table 1 cell for cell, the planning-time row (a timing) excluded."""
+    expected = [r for r in _markdown_table(readme_table1()) if r[0] != report_mod.TIME_ROW]
+    res = table1.run(ExperimentConfig(out=tmp_path / "table1", render=False), progress=False)
+    table = report_mod.table_markdown(res["records"], tuple(res["setups"]))
+    got = [r for r in _markdown_table(table) if r[0] != report_mod.TIME_ROW]
+    pairs = zip(got, expected, strict=False)
+    diff = [f"{g[0]}: ours {g[1:]}, README {e[1:]}" for g, e in pairs if g != e]
+    assert got == expected, "\n".join(diff) or f"rows: ours {len(got)}, README {len(expected)}"
