@@ -87,7 +87,7 @@ class ExperimentConfig:
     execution: ExecutionConfig | None = field(default_factory=ExecutionConfig)
 
     def __post_init__(self) -> None:
-        from ..demonstrations import as_task
+        from ..demonstrations import MOTIONS, as_task
 
         if isinstance(self.tasks, str | os.PathLike):
             raise RobotError(f"tasks must be a sequence of names or paths; got {self.tasks!r}")
@@ -98,6 +98,11 @@ class ExperimentConfig:
         for t in tasks:
             if tasks.count(t) > 1:
                 raise RobotError(f"task {t!r} is given twice")
+            if t not in MOTIONS and "/" not in t and os.sep not in t and not os.path.exists(t):
+                raise RobotError(
+                    f"unknown task {t!r}: neither a shipped task ({', '.join(sorted(MOTIONS))}) "
+                    "nor a demonstration file"
+                )
             try:
                 task = as_task(t)
             except RobotError as e:

@@ -63,7 +63,11 @@ def main(seeds: tuple[int, ...] = (0, 1, 2), max_iterations: int = 3000) -> None
     torchmanifold.save(model, HERE / "mrrt_kick_model.safetensors", extra={"task": "kick"})
     t = lambda v: torch.tensor(v, dtype=torch.float64)  # noqa: E731
     problem = PlanningProblem(
-        t(setup.start), t(setup.goal), t(setup.lower), t(setup.upper), cfg.tolerance_steps * setup.step_size
+        t(setup.start),
+        t(setup.goal),
+        t(setup.lower),
+        t(setup.upper),
+        cfg.tolerance_steps * setup.step_size,
     )
     evaluator = RolloutEvaluator(robot, cfg.rollout)
     out: dict[str, list] = {k: [] for k in ("px", "pp", "pc", "nq", "nm", "no", "ni", "ns")}

@@ -4,13 +4,13 @@ import json
 
 import pytest
 
-from robots.experiments.cli import main
+from robots.experiments import ExperimentConfig, run
 
 
 @pytest.mark.slow
 def test_default_run_gives_a_complete_table(tmp_path):
     out = tmp_path / "table1"
-    main(["--out", str(out)])
+    run(ExperimentConfig(out=out), progress=False)
     table = (out / "table1.md").read_text()
     assert "n/a" not in table and "nan" not in table
     records = json.loads((out / "trials.json").read_text())["records"]

@@ -31,17 +31,22 @@ def test_unknown_planner_is_an_error_not_mrrt():
 
 
 def test_run_trial_refuses_a_typo(monkeypatch):
-    from robots.experiments import table1
+    from robots.experiments import trial
 
     calls = []
-    monkeypatch.setitem(table1._WORKER, "evaluator", object())
-    monkeypatch.setitem(table1._WORKER, "robot", SimpleNamespace(planning_joints=None))
-    monkeypatch.setitem(table1._WORKER, "models", {})
-    setup = SimpleNamespace(start=[0.0], goal=[1.0], lower=[-2.0], upper=[2.0], tolerance=0.1)
+    setup = trial.TaskSetup("t", None, "ck", 0.1, [0.0], [1.0], [-2.0], [2.0])
     monkeypatch.setattr(backends, "PLANNERS", {"mRRT": lambda *a: calls.append(a)}, raising=True)
     with pytest.raises(RobotError, match="unknown planner"):
-        table1.run_trial(setup, "MRRT", 0, ExperimentConfig())
+        trial.run_trial(setup, "MRRT", 0, robot=SimpleNamespace(planning_joints=("j",)),
+                        evaluator=object())  # fmt: skip
     assert calls == []
+
+
+def test_the_trial_module_keeps_no_state():
+    from robots.experiments import table1, trial
+
+    for mod in (trial, table1):
+        assert not hasattr(mod, "_WORKER") and not hasattr(mod, "_init_worker")
 
 
 def test_register_refuses_a_duplicate():
@@ -50,7 +55,7 @@ def test_register_refuses_a_duplicate():
 
 
 def test_manifold_tolerance_is_a_config_setting(monkeypatch):
-    """mRRT's manifold tolerance comes from ExperimentConfig, not an inline literal."""
+    """mRRT's manifold tolerance comes from the settings, not an inline literal."""
     seen = {}
 
     class FakeMRRT:
@@ -63,7 +68,7 @@ def test_manifold_tolerance_is_a_config_setting(monkeypatch):
     monkeypatch.setattr(backends, "ManifoldRRT", FakeMRRT)
     setup = SimpleNamespace(checkpoint="ck", step_size=0.1)
     cfg = ExperimentConfig(manifold_tolerance=0.123)
-    assert backends.mrrt(None, None, setup, cfg, 0, {"ck": object()}) == "result"
+    assert backends.mrrt(None, None, setup, cfg.settings, 0, {"ck": object()}) == "result"
     assert seen["tol"] == 0.123
     assert ExperimentConfig().manifold_tolerance == 0.05
     with pytest.raises(RobotError, match="manifold_tolerance"):
