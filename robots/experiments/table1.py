@@ -5,8 +5,10 @@ motion, and write the results folder as one set."""
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 from dataclasses import asdict
+from pathlib import Path
 from typing import Any
 
 from ..exceptions import RobotError
@@ -69,6 +71,13 @@ def prepare(cfg: ExperimentConfig, robot=None, progress: bool = False) -> dict[s
     return setups
 
 
+def records_path(cfg: ExperimentConfig) -> Path:
+    """Where :func:`run` streams the trial records: ``<parent>/.<name>.work/records.jsonl`` of
+    ``cfg.out`` (the :class:`robots.runner.ResultSet` work folder, kept across runs)."""
+    out = Path(os.path.abspath(cfg.out))
+    return out.parent / f".{out.name}.work" / "records.jsonl"
+
+
 def run(
     cfg: ExperimentConfig,
     *,
@@ -88,9 +97,11 @@ def run(
     Args:
         cfg: the experiment's settings.
         runner: how to run the trials (backend, workers, address, retries); its
-            ``records_path``, ``resume`` and ``progress`` are set by this function. Default:
-            the local backend with ``cfg.workers`` workers.
-        resume: keep the finished trials of an interrupted run with the same jobs.
+            ``records_path`` and ``progress`` are set by this function (to
+            :func:`records_path` and ``progress``). Default: the local backend with
+            ``cfg.workers`` workers.
+        resume: keep the finished trials of an interrupted run with the same jobs (also on
+            when ``runner.resume`` is).
         progress: print what is being prepared and show the runner's progress bar.
 
     Returns:
@@ -112,7 +123,7 @@ def run(
         jobs = make_jobs(cfg, setups)
         base = runner or RunnerConfig(workers=cfg.workers)
         rc = dataclasses.replace(
-            base, records_path=rs.records_path, resume=resume, progress=progress
+            base, records_path=rs.records_path, resume=resume or base.resume, progress=progress
         )
         summary = run_jobs(jobs, TrialWorker, rc, context={"rollout": asdict(cfg.rollout)})
         if summary.failures:
@@ -143,4 +154,4 @@ def run(
     return results
 
 
-__all__ = ["run", "prepare", "make_jobs", "job_id"]
+__all__ = ["run", "prepare", "make_jobs", "job_id", "records_path"]

@@ -69,6 +69,7 @@ def test_results_are_one_set_and_an_interrupted_run_resumes(tmp_path, monkeypatc
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # the old set, untouched
     assert not list(tmp_path.glob(".out.staging-*"))
     monkeypatch.undo()
+    assert table1.records_path(cfg).is_file()  # where the CLI's --resume reads from
     again = table1.run(cfg, resume=True, progress=False)
     assert again["runner"]["n_resumed"] == 2  # the trials of the killed run were kept
     assert strip_timings(again["records"]) == strip_timings(first["records"])
