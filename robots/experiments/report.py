@@ -46,8 +46,9 @@ def table_markdown(records: list[dict], tasks: tuple[str, ...]) -> str:
 
     Below the paper's rows: successful trials; how many trials' paths executed start to goal
     as one continuous motion (a trial without a path counts as not executed) and the median
-    physical end error of the swing foot over the executed paths [mm] (rows the paper does not
-    have; shown when the records carry an execution); and the mean planning time.
+    physical end error of the swing foot over every found path, whether or not its execution
+    passed [mm] (rows the paper does not have; shown when the records carry an execution); and
+    the mean planning time.
     """
     head = "| Task | " + " | ".join(f"{t} {p}" for t in tasks for p in PLANNERS) + " |"
     lines = [head, "|---|" + "---|" * (2 * len(tasks))]
