@@ -1,4 +1,4 @@
-# The README's two commands: `make run` (the main job) and `make test` (the test suite).
+# The README's two commands: `make run` (the main job, `mrrt table1`) and `make test` (the test suite).
 PY := .venv/bin/python
 
 .PHONY: run test test-slow lint bench setup
@@ -6,7 +6,7 @@ setup:
 	bash scripts/bootstrap.sh
 
 run: setup
-	$(PY) -m robots.experiments $(ARGS)
+	$(PY) -m robots.experiments table1 $(ARGS)
 
 test: setup
 	$(PY) -m ruff check .

@@ -47,6 +47,58 @@ def _write(demos: Demonstrations, path: Path, check: bool) -> tuple[str, bool]:
     return f"-> {save(demos, path)}", False
 
 
+def regenerate(
+    out: Path = DATA_DIR,
+    seed: int = 0,
+    only: list[str] | None = None,
+    families: bool = False,
+    check: bool = False,
+    progress: bool = False,
+) -> bool:
+    """Regenerate (or with ``check`` compare) the demonstration files; print one line per file.
+
+    Args:
+        out: output folder (families go into ``out/families``).
+        seed: perturbation seed.
+        only: task names (default all).
+        families: the demonstration families instead of the Table 1 sets.
+        check: compare with the files, write nothing.
+        progress: a tqdm bar over the tasks.
+
+    Returns:
+        True if some file differs (only with ``check``).
+    """
+    from tqdm.auto import tqdm
+
+    robot = load()
+    failed = False
+    out = Path(out)
+    if not families:
+        names = list(only or MOTIONS)
+        for name in tqdm(names, desc="demonstrations", disable=not progress):
+            demos = generate_all(robot, seed, [name])[name]
+            meta = demos.metadata
+            lengths = [len(t) for t in demos.trajectories]
+            line = f"{name}: lengths {lengths}, tries {meta['tries']}, "
+            line += f"rejected {len(meta['rejected'])}"
+            verdict, bad = _write(demos, out / f"{name}.json", check)
+            failed |= bad
+            tqdm.write(f"{line}; {verdict}")
+    else:
+        ev = RolloutEvaluator(robot)
+        try:
+            names = [n for n in (only or FAMILIES) if n in FAMILIES]
+            for name in tqdm(names, desc="families", disable=not progress):
+                demos = generate_family(robot, name, evaluator=ev)
+                line = f"{name} family: {demos.parameter['name']} {demos.parameters}"
+                verdict, bad = _write(demos, out / "families" / f"{name}.json", check)
+                failed |= bad
+                tqdm.write(f"{line}; {verdict}")
+        finally:
+            ev.close()
+    return failed
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument(
@@ -57,29 +109,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--families", action="store_true", help="the demonstration families instead")
     p.add_argument("--check", action="store_true", help="compare to the files; write nothing")
     args = p.parse_args(argv)
-    robot = load()
-    failed = False
     t0 = time.perf_counter()
-    if not args.families:
-        for name, demos in generate_all(robot, args.seed, args.only).items():
-            meta = demos.metadata
-            lengths = [len(t) for t in demos.trajectories]
-            line = f"{name}: lengths {lengths}, tries {meta['tries']}, "
-            line += f"rejected {len(meta['rejected'])}"
-            verdict, bad = _write(demos, args.out / f"{name}.json", args.check)
-            failed |= bad
-            print(f"{line}; {verdict}")
-    else:
-        ev = RolloutEvaluator(robot)
-        for name in args.only or FAMILIES:
-            if name not in FAMILIES:
-                continue
-            demos = generate_family(robot, name, evaluator=ev)
-            line = f"{name} family: {demos.parameter['name']} {demos.parameters}"
-            verdict, bad = _write(demos, args.out / "families" / f"{name}.json", args.check)
-            failed |= bad
-            print(f"{line}; {verdict}")
-        ev.close()
+    failed = regenerate(args.out, args.seed, args.only, args.families, args.check)
     print(f"{time.perf_counter() - t0:.1f} s")
     if failed:
         sys.exit(1)

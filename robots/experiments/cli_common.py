@@ -110,3 +110,73 @@ def runner_config(args: argparse.Namespace, records_path: Path, sweep: str | Non
         progress=True,
         sweep=sweep,
     )
+
+
+def finite_vector(text: str) -> tuple[float, ...]:
+    """Comma-separated finite numbers, e.g. ``0.1,-0.2,0.3`` (the length is checked by the
+    subcommand, which knows the robot)."""
+    parts = [s.strip() for s in text.split(",")]
+    out = []
+    for s in parts:
+        try:
+            v = float(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected comma-separated numbers; {s!r} in {text!r} is not a number"
+            ) from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"expected finite numbers; got {s!r} in {text!r}")
+        out.append(v)
+    return tuple(out)
+
+
+def output_file(text: str) -> Path:
+    """A file to write: not an existing folder, and its parent not an existing file."""
+    p = Path(text)
+    if p.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a folder; expected a file to write")
+    for parent in p.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise argparse.ArgumentTypeError(
+                    f"cannot write {text!r}: {str(parent)!r} is a file"
+                )
+            if not os.access(parent, os.W_OK):
+                raise argparse.ArgumentTypeError(
+                    f"cannot write {text!r}: {str(parent)!r} is read-only"
+                )
+            break
+    return p
+
+
+def output_dir(text: str) -> Path:
+    """A results folder: missing (it is created) or an existing writable folder, never a file."""
+    p = Path(text)
+    if p.exists() and not p.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is an existing file; expected a folder")
+    for q in (p, *p.parents):
+        if q.exists():
+            if not q.is_dir():
+                raise argparse.ArgumentTypeError(f"cannot create {text!r}: {str(q)!r} is a file")
+            if not os.access(q, os.W_OK):
+                raise argparse.ArgumentTypeError(f"cannot write into {str(q)!r} (read-only)")
+            break
+    return p
+
+
+def demos_source(text: str) -> str:
+    """A demonstration file's path, or a shipped set's name ("step", "walk", ...)."""
+    from ..demonstrations.data import DATA_DIR, shipped_names
+
+    if "/" not in text and os.sep not in text and not text.endswith(".json"):
+        if (DATA_DIR / f"{text}.json").is_file():
+            return text
+        if not Path(text).exists():
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is neither a file nor a shipped set ({', '.join(shipped_names())})"
+            )
+    p = Path(text)
+    if not p.is_file():
+        what = "a folder" if p.is_dir() else "missing"
+        raise argparse.ArgumentTypeError(f"{text!r} is not a file ({what})")
+    return text
