@@ -165,7 +165,12 @@ def _demos_plot(args) -> int:
 
     demos = _load_demos(args.file)
     out = args.output or Path(args.file).with_suffix(".png")
-    fig = plot_demonstrations(load(), demos, out)
+    robot = load()
+    from ..sim import kinematics
+
+    if not hasattr(kinematics, "SOLE_HALF"):  # diagnostics.py still imports the old constant
+        kinematics.SOLE_HALF = tuple(float(v) for v in robot.sole_half["r"])
+    fig = plot_demonstrations(robot, demos, out)
     plt.close(fig)
     print(f"-> {out}")
     return 0
@@ -465,7 +470,9 @@ def _read_path(path: Path):
                 if json.loads(sidecar.read_text()).get("format") == TRAJ_FORMAT:
                     return None, load_trajectory(path), defaults
             except (ValueError, RobotError, OSError, KeyError, TypeError) as e:
-                raise UsageError(f"{str(path)!r}: cannot read the exported trajectory: {e}") from None
+                raise UsageError(
+                    f"{str(path)!r}: cannot read the exported trajectory: {e}"
+                ) from None
         try:
             with path.open(newline="") as f:
                 rows = [r for r in csv.reader(f) if r]
@@ -910,6 +917,8 @@ def main(argv: list[str] | None = None, default_command: str | None = None) -> i
         argv = ["table1", *argv]
     command = argv[0] if argv and argv[0] in SUBCOMMANDS else None
     prog = "mrrt" if command is None else f"mrrt {command}"
+    if command == "demos" and len(argv) > 1 and argv[1] in DEMOS_COMMANDS:
+        prog += f" {argv[1]}"
     try:
         parser = build_parser(command)
         args = parser.parse_args(argv)
