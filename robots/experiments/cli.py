@@ -657,6 +657,13 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
 def _table1_check(args) -> None:
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address needs --backend ray")
+    if args.backend == "ray":
+        from ..runner import BackendUnavailableError, import_ray
+
+        try:
+            import_ray()
+        except BackendUnavailableError as e:
+            raise UsageError(str(e)) from None
     tasks = args.tasks or []
     dup = sorted({t for t in tasks if tasks.count(t) > 1})
     if dup:
@@ -691,22 +698,28 @@ def _table1_config(args):
 
 def _table1(args) -> int:
     from ..exceptions import RobotError
-    from .report import write
+    from ..runner import OutputDirError, RunInterrupted, RunnerConfig
     from .table1 import run
 
     _table1_check(args)
     try:
         cfg = _table1_config(args)
+        runner = RunnerConfig(backend=args.backend, workers=args.workers, address=args.address)
     except RobotError as e:
         raise UsageError(str(e)) from None
     print(
-        f"Table 1: tasks {', '.join(cfg.tasks)}; {cfg.trials} trials; {cfg.workers} workers "
-        f"-> {cfg.out}"
+        f"Table 1: tasks {', '.join(cfg.tasks)}; {cfg.trials} trials; {args.workers} "
+        f"{'Ray actors' if args.backend == 'ray' else 'workers'} -> {cfg.out}"
     )
-    results = run(cfg)
-    report = write(results, cfg)
+    try:
+        results = run(cfg, runner=runner, resume=args.resume)
+    except OutputDirError as e:  # raised before any training
+        raise UsageError(str(e)) from None
+    except RunInterrupted as e:
+        print(f"mrrt table1: {e}; run again with --resume to finish", file=sys.stderr)
+        return e.exit_code
     print((Path(cfg.out) / "table1.md").read_text())
-    print(f"done in {results['total_time_s'] / 60:.1f} min; report: {report}")
+    print(f"done in {results['total_time_s'] / 60:.1f} min; report: {results['report']}")
     return 0
 
 
