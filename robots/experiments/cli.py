@@ -365,6 +365,7 @@ def _plan(args) -> int:
         if args.model is not None:
             setup, model = _setup_from_model(args.model, args.demos, robot, args)
         else:
+            print(f"the manifold of {args.demos}: from the cache in {args.cache}, or trained")
             setup = prepare_task(args.demos, args.cache, robot=robot)
             model = torchmanifold.load(setup.checkpoint)
             print(

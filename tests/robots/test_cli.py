@@ -159,6 +159,10 @@ def test_table1_one_trial_by_file_path(user_files, tmp_path, capsys):
     assert len(rows) == 2 and {r["planner"] for r in rows} == {"cRRT", "mRRT"}
     assert {r["task"] for r in rows} == {"mine"}
     assert (out / "table1.md").is_file()
+    # mrrt plan --demos uses the model that the table trained (the experiment's cache)
+    argv = ["plan", "--demos", str(user_files / "mine.json"), "--cache", str(tmp_path / "models")]
+    assert main([*argv, "--planner", "crrt", "--max-iterations", "200"]) in (0, 1)
+    assert "(cached)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(
