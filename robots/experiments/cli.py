@@ -389,10 +389,10 @@ def _plan(args) -> int:
                 end_support=end_support,
                 evaluator=ev,
             )
-            print(
-                f"task-space goal {target} m: {res.message} (error {res.error_mm:.1f} mm, "
-                f"support {res.support or '-'})"
-            )
+            line = f"task-space goal {target} m: {res.message}"
+            if res.success:
+                line += f" (foot error {res.error_mm:.1f} mm, {res.support} support)"
+            print(line)
             if not res.success:
                 return 1
             goal = res.q
