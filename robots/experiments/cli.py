@@ -329,6 +329,18 @@ def _setup_from_model(model_path: Path, demos_source: str | None, robot, args):
     return setup, model
 
 
+def _check_in_box(args, robot, lower, upper) -> None:
+    """--start and --goal inside the sampling box (a bad argument, found before training)."""
+    for flag, q in (("--start", args.start), ("--goal", args.goal)):
+        if q is None:
+            continue
+        for name, v, lo, hi in zip(robot.planning_joints, q, lower, upper, strict=True):
+            if not lo <= v <= hi:
+                raise UsageError(
+                    f"{flag}: {name} = {v:g} is outside the sampling box [{lo:.4g}, {hi:.4g}]"
+                )
+
+
 def _plan(args) -> int:
     import dataclasses
 
@@ -358,13 +370,14 @@ def _plan(args) -> int:
         )
     except Exception as e:  # RobotError: a value out of range
         raise UsageError(str(e)) from None
-    if args.demos is not None:
-        _load_demos(args.demos)  # a damaged file is a bad argument, found before training
+    demos = None if args.demos is None else _load_demos(args.demos)  # before any training
     robot, ev = _robot_and_evaluator()
     try:
         if args.model is not None:
             setup, model = _setup_from_model(args.model, args.demos, robot, args)
+            _check_in_box(args, robot, setup.lower, setup.upper)
         else:
+            _check_in_box(args, robot, *_box(demos.trajectories, robot, 0.5, 0.1))
             print(f"the manifold of {args.demos}: from the cache in {args.cache}, or trained")
             setup = prepare_task(args.demos, args.cache, robot=robot)
             model = torchmanifold.load(setup.checkpoint)

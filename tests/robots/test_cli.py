@@ -220,6 +220,8 @@ def _bad_cases(d: Path) -> list[list[str]]:
         ["plan", "--model", model, "--goal", nan_goal],
         ["plan", "--model", model, "--goal", ten, "--target", "0.04,0.09,0"],
         ["plan", "--model", model, "--target", "0.04,0.09"],
+        ["plan", "--model", model, "--start", "9" + ten[1:]],  # outside the sampling box
+        ["plan", "--demos", demos, "--cache", str(d / "cache"), "--goal", "9" + ten[1:]],
         ["plan", "--model", folder],
         ["plan", "--model", demos],  # not a checkpoint
         ["plan", "--demos", str(d / "damaged.json")],
@@ -249,6 +251,7 @@ def test_bad_arguments_exit_2_before_any_work(user_files, capsys):
         assert "Traceback" not in err and len(err.strip().splitlines()) == 1, (argv, err)
         assert "error:" in err, (argv, err)
     assert not (user_files / "new.safetensors").exists()  # no training ran
+    assert not (user_files / "cache").exists()
     assert not (user_files / "x.json").exists()
 
 
