@@ -1,0 +1,902 @@
+"""`mrrt sweep`: cRRT and mRRT over a grid of named settings, with a summary and ratio plots.
+
+A sweep is a grid (the Cartesian product of one list of values per named setting) run for
+chosen tasks and planners, ``trials`` seeded trials per point. Trial ``i`` of every task, point
+and planner uses planner seed ``seed + i``, so that the two planners and the grid points are
+compared on the same seeds. The grid comes from a TOML (or YAML, where PyYAML is installed)
+file, from ``--grid NAME=V1,V2,...`` flags, or from both (a flag replaces the file's axis)::
+
+    # robots/data/ablations/default.toml (shipped: `mrrt sweep default`)
+    tasks = ["step", "kick"]        # shipped names or demonstration files
+    planners = ["cRRT", "mRRT"]
+    trials = 10
+    seed = 0
+
+    [grid]
+    step_scale = [0.5, 1, 2]
+    goal_bias = [0.05, 0.1, 0.2]
+
+A one-valued axis is a fixed setting (in every job, in no plot). The named settings
+(:data:`SETTINGS`) are the planner settings (``robots.experiments.trial.PlannerSettings``),
+``n_demos`` (the manifold is trained on the first ``n`` demonstrations, the original first) and
+the evaluator's thresholds (``robots.sim.RolloutConfig`` fields). Every name and value is checked
+before any work.
+
+Outputs, written as one result set (:class:`robots.runner.ResultSet`) in ``--out``:
+``records.jsonl`` (the runner's records), ``points.csv`` (a row per task x point x planner),
+``report.md`` (a table per task: a row per grid point with the mRRT/cRRT ratios) and
+``ratios_<setting>.png`` for each swept setting (the ratios against the setting's values, one
+line per task; the other settings are marginalised: the means pool every trial at that value).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import itertools
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import RobotError
+
+SHIPPED_DIR = Path(__file__).resolve().parents[1] / "data" / "ablations"
+RATIO_METRICS = (
+    ("n_samples", "samples"),
+    ("n_invalid", "invalid samples"),
+    ("wall_time_s", "wall time"),
+)  # (points.csv column stem, label) of the mRRT/cRRT ratios
+CONTROL, TREATMENT = "cRRT", "mRRT"
+
+
+class SweepError(RobotError, ValueError):
+    """A sweep's grid, tasks or planners are invalid (``mrrt sweep`` exits with status 2)."""
+
+
+# ---------------------------------------------------------------------------------------------
+# named settings
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool):
+        raise SweepError(f"{name}={value!r}: expected a number, not a boolean")
+    if isinstance(value, int | float):
+        v = float(value)
+    elif isinstance(value, str):
+        try:
+            v = float(value.strip())
+        except ValueError:
+            raise SweepError(f"{name}={value!r}: expected a number") from None
+    else:
+        raise SweepError(f"{name}={value!r}: expected a number")
+    if not math.isfinite(v):
+        raise SweepError(f"{name}={value!r}: expected a finite number")
+    return v
+
+
+def _positive(name: str, value: Any) -> float:
+    v = _number(name, value)
+    if v <= 0:
+        raise SweepError(f"{name}={value!r}: expected a number > 0")
+    return v
+
+
+def _probability(name: str, value: Any) -> float:
+    v = _number(name, value)
+    if not 0 <= v <= 1:
+        raise SweepError(f"{name}={value!r}: expected a number in [0, 1]")
+    return v
+
+
+def _positive_int(name: str, value: Any) -> int:
+    v = _number(name, value)
+    if v != int(v) or v < 1:
+        raise SweepError(f"{name}={value!r}: expected an integer >= 1")
+    return int(v)
+
+
+def _choice(*options: Any) -> Callable[[str, Any], Any]:
+    def parse(name: str, value: Any) -> Any:
+        if not isinstance(value, bool):
+            for o in options:
+                if value == o or (isinstance(value, str) and value.strip() == str(o)):
+                    return o
+        raise SweepError(f"{name}={value!r}: expected one of {list(options)}")
+
+    return parse
+
+
+@dataclass(frozen=True)
+class Setting:
+    """A setting a sweep can vary.
+
+    Attributes:
+        name: its name in grid files and ``--grid`` flags.
+        kind: where it goes: ``"planner"`` (a ``PlannerSettings`` field, job param
+            ``settings``), ``"demos"`` (the training set, ``prepare_task(trajectories=...)``) or
+            ``"rollout"`` (a ``RolloutConfig`` field, job param ``rollout``).
+        parse: ``(name, value) -> value``: a flag's text or a file's value, checked; raises
+            :class:`SweepError`.
+        help: what it is, with its unit.
+    """
+
+    name: str
+    kind: str
+    parse: Callable[[str, Any], Any] = field(repr=False)
+    help: str
+
+
+def _settings() -> dict[str, Setting]:
+    s = [
+        Setting("step_scale", "planner", _positive, "step = step_scale x the task's dx"),
+        Setting("goal_bias", "planner", _probability, "probability of sampling the goal"),
+        Setting("max_iterations", "planner", _positive_int, "iteration budget per run"),
+        Setting("tolerance_steps", "planner", _positive, "goal tolerance in steps"),
+        Setting("crrt_norm", "planner", _choice(1, 2), "cRRT's metric: 1 (paper) or 2"),
+        Setting("manifold_tolerance", "planner", _positive, "mRRT's start/goal tolerance [rad]"),
+        Setting("sampling", "planner", _choice("box", "manifold"), "mRRT's random samples"),
+        Setting("n_demos", "demos", _positive_int, "demonstrations the manifold is trained on"),
+    ]
+    rollout = {
+        "motion_time": "servo motion per expansion [s]",
+        "settle_time": "settling after it [s]",
+        "fall_height": "root below this is a fall [m]",
+        "fall_tilt_deg": "tilt above this is a fall [deg]",
+        "max_tilt_deg": "tilt above this is invalid [deg]",
+        "max_gyro": "root angular rate above this is invalid [rad/s]",
+        "settle_speed": "joint speed at the end above this: not settled [rad/s]",
+        "settle_gyro": "root angular rate at the end above this: not settled [rad/s]",
+        "max_speed": "the servos' velocity clamp [rad/s]",
+    }
+    s += [Setting(k, "rollout", _positive, h) for k, h in rollout.items()]
+    s.append(Setting("max_airborne_steps", "rollout", _positive_int, "5 ms steps without support"))
+    return {x.name: x for x in s}
+
+
+SETTINGS: dict[str, Setting] = _settings()
+"""The settings a sweep can vary, by name."""
+
+
+def setting(name: str) -> Setting:
+    """The setting called ``name``; :class:`SweepError` lists the valid names otherwise."""
+    try:
+        return SETTINGS[name]
+    except KeyError:
+        raise SweepError(
+            f"unknown setting {name!r}; valid settings: {', '.join(sorted(SETTINGS))}"
+        ) from None
+
+
+def format_value(v: Any) -> str:
+    """A value as it appears in job ids, tables and plots: ``0.5``, ``1``, ``3000``, ``box``."""
+    if isinstance(v, float):
+        text = f"{v:g}"
+        return text if float(text) == v else repr(v)
+    return str(v)
+
+
+# ---------------------------------------------------------------------------------------------
+# the grid
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A grid over named settings: the Cartesian product of one value list per axis.
+
+    Attributes:
+        axes: ``((name, (value, ...)), ...)`` in the order given; values checked and distinct.
+    """
+
+    axes: tuple[tuple[str, tuple[Any, ...]], ...] = ()
+
+    def __post_init__(self):
+        axes = []
+        seen = set()
+        for name, values in self.axes:
+            spec = setting(name)
+            if name in seen:
+                raise SweepError(f"setting {name!r} is given twice")
+            seen.add(name)
+            if isinstance(values, str | bytes) or not isinstance(values, Sequence):
+                values = (values,)
+            if not values:
+                raise SweepError(f"setting {name!r} has no values")
+            parsed = tuple(spec.parse(name, v) for v in values)
+            if len(set(parsed)) != len(parsed):
+                raise SweepError(f"setting {name!r} repeats a value: {list(values)}")
+            axes.append((name, parsed))
+        object.__setattr__(self, "axes", tuple(axes))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(n for n, _ in self.axes)
+
+    @property
+    def swept(self) -> tuple[str, ...]:
+        """The axes with more than one value (the others are fixed settings)."""
+        return tuple(n for n, v in self.axes if len(v) > 1)
+
+    def values(self, name: str) -> tuple[Any, ...]:
+        return dict(self.axes)[name]
+
+    def points(self) -> list[dict[str, Any]]:
+        """Every grid point, the last axis varying fastest; ``[{}]`` for an empty grid."""
+        names = self.names
+        combos = itertools.product(*(v for _, v in self.axes))
+        return [dict(zip(names, combo, strict=True)) for combo in combos]
+
+    def label(self, point: Mapping[str, Any]) -> str:
+        """A point's readable, stable name: ``step_scale=0.5,goal_bias=0.05`` (``default``)."""
+        return ",".join(f"{n}={format_value(point[n])}" for n in self.names) or "default"
+
+    def replace(self, other: Grid) -> Grid:
+        """This grid with ``other``'s axes replacing (or appended to) its own."""
+        mine = dict(self.axes)
+        mine.update(other.axes)
+        return Grid(tuple(mine.items()))
+
+    def to_json(self) -> dict[str, list]:
+        return {n: list(v) for n, v in self.axes}
+
+
+def parse_grid_flag(text: str) -> tuple[str, tuple[Any, ...]]:
+    """``"step_scale=0.5,1,2"`` -> ``("step_scale", (0.5, 1.0, 2.0))``, checked.
+
+    Raises:
+        argparse.ArgumentTypeError: not ``NAME=V1,V2,...``, an unknown name (the message lists
+            the valid ones) or a bad value (named).
+    """
+    name, sep, values = text.partition("=")
+    name = name.strip()
+    if not sep or not name or not values.strip():
+        raise argparse.ArgumentTypeError(f"expected NAME=V1,V2,...; got {text!r}")
+    try:
+        grid = Grid(((name, tuple(v for v in values.split(","))),))
+    except SweepError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return grid.axes[0]
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What a sweep runs: tasks x grid points x planners x trials.
+
+    Attributes:
+        tasks: shipped task names or demonstration files.
+        planners: planner names (the registry of ``robots.experiments.backends``).
+        grid: the grid.
+        trials: seeded trials per task, point and planner (>= 1).
+        seed: trial ``i`` uses planner seed ``seed + i``.
+    """
+
+    tasks: tuple[str, ...] = ("step", "kick")
+    planners: tuple[str, ...] = (CONTROL, TREATMENT)
+    grid: Grid = field(default_factory=Grid)
+    trials: int = 10
+    seed: int = 0
+
+    def __post_init__(self):
+        for name in ("tasks", "planners"):
+            v = getattr(self, name)
+            if isinstance(v, str) or not isinstance(v, Sequence) or not v:
+                raise SweepError(f"{name} must be a non-empty list; got {v!r}")
+            if not all(isinstance(x, str) and x for x in v):
+                raise SweepError(f"{name} must be names; got {v!r}")
+            if len(set(v)) != len(v):
+                raise SweepError(f"{name} repeats a name: {list(v)}")
+            object.__setattr__(self, name, tuple(v))
+        if not isinstance(self.grid, Grid):
+            raise SweepError(f"grid must be a Grid; got {type(self.grid).__name__}")
+        for name, lo in (("trials", 1), ("seed", 0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise SweepError(f"{name} must be an integer >= {lo}; got {v!r}")
+        if self.seed + self.trials >= 2**63:
+            raise SweepError(f"seed + trials must be < 2**63; got {self.seed} + {self.trials}")
+
+
+FILE_KEYS = ("tasks", "planners", "trials", "seed", "grid")
+
+
+def shipped_grids() -> list[str]:
+    """Names of the shipped grid files (``robots/data/ablations/<name>.toml``)."""
+    return sorted(p.stem for p in SHIPPED_DIR.glob("*.toml"))
+
+
+def resolve_grid_file(source: str | os.PathLike) -> Path:
+    """A grid file's path: a path, or a shipped grid's name (``"default"``)."""
+    s = os.fspath(source)
+    p = Path(s)
+    if p.is_file():
+        return p
+    if "/" not in s and os.sep not in s and (SHIPPED_DIR / f"{s}.toml").is_file():
+        return SHIPPED_DIR / f"{s}.toml"
+    raise SweepError(f"grid file {s!r} not found (nor a shipped grid: {shipped_grids()})")
+
+
+def read_grid_file(source: str | os.PathLike) -> dict[str, Any]:
+    """The keys of a grid file (TOML; YAML with PyYAML), checked: ``grid`` as a :class:`Grid`.
+
+    Raises:
+        SweepError: a missing or unparsable file, an unknown key, setting or bad value.
+    """
+    path = resolve_grid_file(source)
+    try:
+        if path.suffix in (".yaml", ".yml"):
+            try:
+                import yaml
+            except ImportError:
+                raise SweepError(f"{path}: YAML grid files need PyYAML; use TOML") from None
+            raw = yaml.safe_load(path.read_text())
+        else:
+            import tomllib
+
+            raw = tomllib.loads(path.read_text())
+    except SweepError:
+        raise
+    except Exception as e:  # tomllib.TOMLDecodeError, yaml.YAMLError, OSError, UnicodeError
+        raise SweepError(f"{path}: cannot read the grid file: {e}") from None
+    if not isinstance(raw, dict):
+        raise SweepError(f"{path}: expected a table of {FILE_KEYS}")
+    unknown = sorted(set(raw) - set(FILE_KEYS))
+    if unknown:
+        raise SweepError(f"{path}: unknown key(s) {unknown}; valid keys: {list(FILE_KEYS)}")
+    out = dict(raw)
+    grid = raw.get("grid", {})
+    if not isinstance(grid, dict):
+        raise SweepError(f"{path}: [grid] must be a table of setting = [values]")
+    try:
+        out["grid"] = Grid(tuple(grid.items()))
+    except SweepError as e:
+        raise SweepError(f"{path}: {e}") from None
+    for key in ("tasks", "planners"):
+        if key in out and isinstance(out[key], str):
+            out[key] = [out[key]]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# jobs
+
+
+@dataclass(frozen=True)
+class JobInfo:
+    """Where a job sits in the sweep (kept beside its job, not in the worker's params)."""
+
+    task: str
+    point: int
+    planner: str
+    trial: int
+
+
+def job_id(task: str, label: str, planner: str, trial: int) -> str:
+    """``"step/step_scale=0.5,goal_bias=0.05/mRRT/trial-003"``."""
+    return f"{task}/{label}/{planner}/trial-{trial:03d}"
+
+
+def split_point(point: Mapping[str, Any]) -> tuple[dict, int | None, dict]:
+    """A point's planner settings, its ``n_demos`` (None: all) and its rollout overrides."""
+    planner, rollout, n_demos = {}, {}, None
+    for name, v in point.items():
+        kind = SETTINGS[name].kind
+        if kind == "planner":
+            planner[name] = v
+        elif kind == "rollout":
+            rollout[name] = v
+        else:
+            n_demos = v
+    return planner, n_demos, rollout
+
+
+def stable_setup_json(setup) -> dict[str, Any]:
+    """A ``TaskSetup``'s JSON without what differs between a fresh training and a cache hit
+    (timings, the ``cached`` flag), so that job params, and so resumes, do not depend on it."""
+    data = setup.to_json()
+    training = data.get("training")
+    if isinstance(training, Mapping):
+        from ..runner import strip_timings
+
+        data["training"] = {
+            k: v
+            for k, v in strip_timings(dict(training)).items()
+            if k not in ("cached", "retrained")
+        }
+    return data
+
+
+def build_jobs(spec: SweepSpec, task_names: Sequence[str], setups: Mapping[tuple, Any]):
+    """The sweep's jobs, task x point x planner x trial, and a :class:`JobInfo` per job id.
+
+    Args:
+        spec: the sweep.
+        task_names: the tasks' names (ids), in ``spec.tasks`` order.
+        setups: ``(task index, n_demos) -> TaskSetup``.
+    """
+    from ..runner import Job
+    from .trial import PlannerSettings
+
+    jobs, info = [], {}
+    points = spec.grid.points()
+    for ti, name in enumerate(task_names):
+        for pi, point in enumerate(points):
+            planner_point, n_demos, rollout = split_point(point)
+            settings = _asdict(PlannerSettings(**planner_point))
+            setup = stable_setup_json(setups[ti, n_demos])
+            label = spec.grid.label(point)
+            for planner in spec.planners:
+                for trial in range(spec.trials):
+                    params = {
+                        "setup": setup,
+                        "planner": planner,
+                        "seed": spec.seed + trial,
+                        "settings": settings,
+                        "goal": None,
+                        "target": None,
+                        "execution": None,
+                        "rollout": rollout or None,
+                        "labels": {"point": label, "trial": trial},
+                    }
+                    jid = job_id(name, label, planner, trial)
+                    jobs.append(Job(jid, params))
+                    info[jid] = JobInfo(name, pi, planner, trial)
+    return jobs, info
+
+
+def _asdict(settings) -> dict[str, Any]:
+    from dataclasses import asdict
+
+    return asdict(settings)
+
+
+# ---------------------------------------------------------------------------------------------
+# summary
+
+
+def _mean(xs: Sequence[float]) -> float:
+    xs = [float(x) for x in xs if x is not None and math.isfinite(float(x))]
+    return sum(xs) / len(xs) if xs else math.nan
+
+
+def trial_wall_time(record: Mapping[str, Any], fallback: float = math.nan) -> float:
+    """A trial's wall time [s]: the planner's (the record's ``planning_time_s``), else the
+    runner's measure of the job."""
+    for key in ("planning_time_s", "wall_time_s"):
+        v = record.get(key)
+        if isinstance(v, int | float) and not isinstance(v, bool):
+            return float(v)
+    return fallback
+
+
+POINT_COLUMNS = (
+    "trials", "failed_jobs", "successes", "success_rate", "n_samples", "n_invalid",
+    "tree_size", "path_length", "wall_time_s",
+)  # fmt: skip
+
+
+def summarise(spec: SweepSpec, task_names: Sequence[str], records, info) -> list[dict[str, Any]]:
+    """A row per task x grid point x planner: counts and means.
+
+    ``n_samples``, ``n_invalid``, ``tree_size`` and ``wall_time_s`` are means over every
+    finished trial (a failed run costs its whole budget); ``path_length`` is the mean over
+    successful trials. Jobs whose worker failed are counted in ``failed_jobs`` only.
+    """
+    groups: dict[tuple, list] = {}
+    failed: dict[tuple, int] = {}
+    for r in records:
+        i = info.get(r.job_id)
+        if i is None:
+            continue
+        key = (i.task, i.point, i.planner)
+        if r.ok:
+            groups.setdefault(key, []).append((r.record, r.wall_time_s))
+        else:
+            failed[key] = failed.get(key, 0) + 1
+    rows = []
+    points = spec.grid.points()
+    for task in task_names:
+        for pi, point in enumerate(points):
+            for planner in spec.planners:
+                key = (task, pi, planner)
+                g = groups.get(key, [])
+                ok = [rec for rec, _ in g if rec.get("success")]
+                row = {"task": task, "point": spec.grid.label(point), "planner": planner}
+                row.update({n: point[n] for n in spec.grid.names})
+                row.update(
+                    trials=len(g),
+                    failed_jobs=failed.get(key, 0),
+                    successes=len(ok),
+                    success_rate=len(ok) / len(g) if g else math.nan,
+                    n_samples=_mean([rec.get("n_samples") for rec, _ in g]),
+                    n_invalid=_mean([rec.get("n_invalid") for rec, _ in g]),
+                    tree_size=_mean([rec.get("tree_size") for rec, _ in g]),
+                    path_length=_mean([rec.get("path_length") for rec in ok]),
+                    wall_time_s=_mean([trial_wall_time(rec, w) for rec, w in g]),
+                )
+                rows.append(row)
+    return rows
+
+
+def _ratio(a: float, b: float) -> float:
+    return a / b if b and math.isfinite(a) and math.isfinite(b) else math.nan
+
+
+def ratio_rows(spec: SweepSpec, rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Per task x point: the mRRT/cRRT ratios of the means of :data:`RATIO_METRICS`."""
+    if not {CONTROL, TREATMENT} <= set(spec.planners):
+        return []
+    by = {(r["task"], r["point"], r["planner"]): r for r in rows}
+    out = []
+    for r in rows:
+        if r["planner"] != CONTROL:
+            continue
+        m = by[r["task"], r["point"], TREATMENT]
+        row = {"task": r["task"], "point": r["point"]}
+        row.update({n: r[n] for n in spec.grid.names})
+        row.update(
+            {f"success_{CONTROL}": r["success_rate"], f"success_{TREATMENT}": m["success_rate"]}
+        )
+        for key, _ in RATIO_METRICS:
+            row[f"{key}_{CONTROL}"] = r[key]
+            row[f"{key}_{TREATMENT}"] = m[key]
+            row[f"{key}_ratio"] = _ratio(m[key], r[key])
+        out.append(row)
+    return out
+
+
+def marginal_ratios(spec, task_names, records, info, axis: str) -> dict[str, dict]:
+    """For each task and each value of ``axis``: mRRT/cRRT ratios of the means over every
+    trial at that value (the other settings marginalised: their points pooled equally).
+
+    Returns:
+        ``{task: {metric: [ratio per value of axis]}}``.
+    """
+    points = spec.grid.points()
+    values = spec.grid.values(axis)
+    acc: dict[tuple, list] = {}
+    for r in records:
+        i = info.get(r.job_id)
+        if i is None or not r.ok:
+            continue
+        v = points[i.point][axis]
+        rec = r.record
+        acc.setdefault((i.task, v, i.planner), []).append(
+            {
+                "n_samples": rec.get("n_samples"),
+                "n_invalid": rec.get("n_invalid"),
+                "wall_time_s": trial_wall_time(rec, r.wall_time_s),
+            }  # fmt: skip
+        )
+    out = {}
+    for task in task_names:
+        out[task] = {}
+        for key, _ in RATIO_METRICS:
+            ratios = []
+            for v in values:
+                m = _mean([x[key] for x in acc.get((task, v, TREATMENT), [])])
+                c = _mean([x[key] for x in acc.get((task, v, CONTROL), [])])
+                ratios.append(_ratio(m, c))
+            out[task][key] = ratios
+    return out
+
+
+def _fmt(v: Any, digits: int = 2) -> str:
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "–"
+        return f"{v:.{digits}f}"
+    return format_value(v)
+
+
+def points_csv(spec: SweepSpec, rows: Sequence[Mapping[str, Any]]) -> str:
+    cols = ["task", "point", *spec.grid.names, "planner", *POINT_COLUMNS]
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, cols, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow(
+            {k: ("" if isinstance(r[k], float) and math.isnan(r[k]) else r[k]) for k in cols}
+        )
+    return buf.getvalue()
+
+
+def report_markdown(spec, task_names, rows, ratios, summary, plots, wall_s: float) -> str:
+    """The sweep's report: what ran, then a table per task with a row per grid point."""
+    lines = ["# Sweep", ""]
+    grid = ", ".join(f"{n} ∈ {{{', '.join(map(format_value, v))}}}" for n, v in spec.grid.axes)
+    lines += [
+        f"- Tasks: {', '.join(task_names)}; planners: {', '.join(spec.planners)}; "
+        f"{spec.trials} trials per point (seeds {spec.seed}..{spec.seed + spec.trials - 1}).",
+        f"- Grid: {grid or 'none (the default settings)'}; {len(spec.grid.points())} points, "
+        f"{summary.n_jobs} jobs ({summary.n_resumed} resumed, {summary.n_failed} failed).",
+        f"- Backend {summary.backend}, {summary.workers} workers; wall time {wall_s:.0f} s.",
+        "- Samples, invalid samples and wall time are means over every trial (a failed run "
+        "counts its whole budget); ratio = mRRT mean / cRRT mean; success = successes/trials.",
+        "",
+    ]
+    names = list(spec.grid.names)
+    if ratios:
+        for task in task_names:
+            lines += [f"## {task}", ""]
+            head = [*names, "success cRRT", "success mRRT"]
+            for _, label in RATIO_METRICS:
+                head += [f"{label} cRRT", f"{label} mRRT", f"{label} ratio"]
+            lines.append("| " + " | ".join(head or ["point"]) + " |")
+            lines.append("|" + "---|" * len(head))
+            for r in ratios:
+                if r["task"] != task:
+                    continue
+                cells = [format_value(r[n]) for n in names]
+                cells += [_fmt(r[f"success_{CONTROL}"]), _fmt(r[f"success_{TREATMENT}"])]
+                for key, _ in RATIO_METRICS:
+                    d = 2 if key.endswith("_s") else 1
+                    cells += [_fmt(r[f"{key}_{CONTROL}"], d), _fmt(r[f"{key}_{TREATMENT}"], d)]
+                    cells.append(_fmt(r[f"{key}_ratio"]))
+                lines.append("| " + " | ".join(cells) + " |")
+            lines.append("")
+    else:
+        lines += ["Ratios need both cRRT and mRRT; the means are in `points.csv`.", ""]
+    if plots:
+        lines += ["## Ratio plots (other settings marginalised)", ""]
+        lines += [f"![{p}]({p})" for p in plots]
+        lines.append("")
+    lines += ["Files: `points.csv` (a row per task x point x planner), `records.jsonl`.", ""]
+    return "\n".join(lines)
+
+
+def plot_ratios(spec, task_names, records, info, axis: str, path: Path) -> None:
+    """``path``: the mRRT/cRRT ratios against ``axis``'s values, one line per task, a panel
+    per metric; other settings marginalised (see :func:`marginal_ratios`)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    values = spec.grid.values(axis)
+    numeric = all(isinstance(v, int | float) for v in values)
+    xs = list(values) if numeric else list(range(len(values)))
+    data = marginal_ratios(spec, task_names, records, info, axis)
+    fig, axes = plt.subplots(1, len(RATIO_METRICS), figsize=(4 * len(RATIO_METRICS), 3.4))
+    for ax, (key, label) in zip(axes, RATIO_METRICS, strict=True):
+        for task in task_names:
+            ax.plot(xs, data[task][key], marker="o", label=task)
+        ax.axhline(1.0, color="grey", lw=0.8, ls="--")
+        ax.set_title(f"mRRT/cRRT {label}")
+        ax.set_xlabel(axis)
+        if numeric and min(xs) > 0 and max(xs) / min(xs) >= 4:
+            ax.set_xscale("log")
+        ax.set_xticks(xs, [format_value(v) for v in values])
+        ax.set_ylim(bottom=0)
+    axes[0].set_ylabel("ratio (other settings pooled)")
+    axes[-1].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------------------------
+# the command
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``mrrt sweep`` flags."""
+    from .cli_common import add_runner_arguments, positive_int, seed
+
+    p.description = (
+        "cRRT vs mRRT over a grid of named settings: records, points.csv, report.md with the "
+        "mRRT/cRRT ratios per grid point, and ratio plots against each swept setting."
+    )
+    p.add_argument(
+        "grid_file",
+        nargs="?",
+        metavar="GRID",
+        help=f"a TOML grid file, or a shipped one's name ({', '.join(shipped_grids())}); "
+        "flags below override its keys",
+    )
+    p.add_argument(
+        "--grid",
+        action="append",
+        type=parse_grid_flag,
+        default=[],
+        metavar="NAME=V1,V2,...",
+        help="a grid axis (repeatable; replaces the file's axis of that name); settings: "
+        + ", ".join(sorted(SETTINGS)),
+    )
+    p.add_argument("--tasks", nargs="+", help="shipped task names or demonstration files")
+    p.add_argument("--planners", nargs="+", help="planners (default: cRRT mRRT)")
+    p.add_argument("--trials", type=positive_int, help="trials per point and planner (10)")
+    p.add_argument("--seed", type=seed, help="trial i uses planner seed SEED + i (0)")
+    p.add_argument("--out", type=Path, default=Path("results/sweep"), help="results folder")
+    p.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        help="trained manifolds (default: the output's work folder, .<out>.work/models)",
+    )
+    add_runner_arguments(p)
+
+
+def spec_from_args(args: argparse.Namespace) -> SweepSpec:
+    """The sweep of parsed flags and the grid file they name (flags win).
+
+    Raises:
+        SweepError: anything invalid, named.
+    """
+    keys: dict[str, Any] = {}
+    if args.grid_file is not None:
+        keys = read_grid_file(args.grid_file)
+    grid = keys.pop("grid", Grid())
+    flags = Grid(tuple(args.grid)) if args.grid else Grid()
+    for name in ("tasks", "planners", "trials", "seed"):
+        v = getattr(args, name, None)
+        if v is not None:
+            keys[name] = v
+    return SweepSpec(grid=grid.replace(flags), **keys)
+
+
+def check_spec(spec: SweepSpec):
+    """Load the tasks and check planners, planner settings, rollout settings and ``n_demos``
+    against them; returns the tasks. Cheap: nothing is trained.
+
+    Raises:
+        SweepError: naming the bad task, planner or value.
+    """
+    from ..demonstrations import as_task
+    from ..sim import RolloutConfig
+    from .backends import get
+
+    for p in spec.planners:
+        try:
+            get(p)
+        except RobotError as e:
+            raise SweepError(str(e)) from None
+    tasks = []
+    for t in spec.tasks:
+        try:
+            tasks.append(as_task(t))
+        except (RobotError, OSError) as e:
+            raise SweepError(f"task {t!r}: {e}") from None
+    names = [t.name for t in tasks]
+    if len(set(names)) != len(names):
+        raise SweepError(f"two tasks share a name: {names}; rename a demonstration file's task")
+    from .trial import PlannerSettings
+
+    for point in spec.grid.points():
+        planner, n_demos, rollout = split_point(point)
+        label = spec.grid.label(point)
+        try:
+            PlannerSettings(**planner)
+            RolloutConfig(**rollout)
+        except (RobotError, ValueError, TypeError) as e:
+            raise SweepError(f"grid point {label}: {e}") from None
+        for t in tasks:
+            n = len(t.demonstrations.trajectories)
+            if n_demos is not None and n_demos > n:
+                raise SweepError(f"n_demos={n_demos}: task {t.name!r} has only {n} demonstrations")
+    return tasks
+
+
+def _error(msg: str) -> int:
+    print(f"mrrt sweep: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``mrrt sweep`` with parsed flags; returns the exit status (2: invalid input)."""
+    from ..runner import OutputDirError, ResultSet, RunInterrupted, RunnerError, check_output_dir
+    from .cli_common import runner_config
+
+    t0 = time.perf_counter()
+    try:
+        spec = spec_from_args(args)
+        tasks = check_spec(spec)
+        check_output_dir(args.out)
+        if args.address is not None and args.backend != "ray":
+            raise SweepError("--address needs --backend ray")
+    except (SweepError, OutputDirError) as e:
+        return _error(str(e))
+    try:
+        out = ResultSet(args.out)
+    except OutputDirError as e:
+        return _error(str(e))
+    with out:
+        from ..khr2hv import load as load_robot
+        from .trial import TrialWorker, prepare_task
+
+        cache = Path(args.cache) if args.cache is not None else out.work / "models"
+        names = [t.name for t in tasks]
+        n_points = len(spec.grid.points())
+        print(
+            f"sweep: {', '.join(names)} x {n_points} points x {', '.join(spec.planners)} x "
+            f"{spec.trials} trials -> {out.out}",
+            file=sys.stderr,
+        )
+        robot = load_robot()
+        demo_counts = sorted({split_point(p)[1] for p in spec.grid.points()}, key=str)
+        setups = {}
+        for ti, task in enumerate(tasks):
+            for n in demo_counts:  # a model per task and n_demos, trained (or loaded) once
+                trajectories = None if n is None else range(n)
+                setups[ti, n] = prepare_task(task, cache, robot=robot, trajectories=trajectories)
+        jobs, info = build_jobs(spec, names, setups)
+        cfg = runner_config(args, out.records_path)
+        try:
+            from ..runner import run_jobs
+
+            summary = run_jobs(jobs, TrialWorker, cfg)
+        except RunInterrupted as e:
+            out.abort()
+            print(f"mrrt sweep: {e}; rerun with --resume to finish", file=sys.stderr)
+            return e.exit_code
+        except RunnerError as e:
+            out.abort()
+            return _error(str(e))
+        rows = summarise(spec, names, summary.records, info)
+        ratios = ratio_rows(spec, rows)
+        out.write_text("points.csv", points_csv(spec, rows))
+        out.write_json(
+            "sweep.json",
+            {
+                "tasks": list(spec.tasks),
+                "task_names": names,
+                "planners": list(spec.planners),
+                "trials": spec.trials,
+                "seed": spec.seed,
+                "grid": spec.grid.to_json(),
+                "n_jobs": summary.n_jobs,
+                "n_failed": summary.n_failed,
+                "n_resumed": summary.n_resumed,
+                "backend": summary.backend,
+                "workers": summary.workers,
+                "run_time_s": summary.wall_time_s,
+            },
+        )
+        plots = []
+        if ratios:
+            for axis in spec.grid.swept:
+                name = f"ratios_{axis}.png"
+                plot_ratios(spec, names, summary.records, info, axis, out.path(name))
+                plots.append(name)
+        wall = time.perf_counter() - t0
+        report = report_markdown(spec, names, rows, ratios, summary, plots, wall)
+        out.commit(report)
+    print(report)
+    print(
+        f"done: {summary.n_ok} ok, {summary.n_failed} failed, {summary.n_resumed} resumed "
+        f"in {wall:.0f} s -> {out.out}",
+        file=sys.stderr,
+    )
+    return 0 if summary.n_failed == 0 else 1
+
+
+def _standalone(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="mrrt sweep")
+    add_arguments(p)
+    return main(p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(_standalone())
+
+
+__all__ = [
+    "SETTINGS",
+    "Setting",
+    "Grid",
+    "SweepSpec",
+    "SweepError",
+    "parse_grid_flag",
+    "read_grid_file",
+    "shipped_grids",
+    "build_jobs",
+    "summarise",
+    "ratio_rows",
+    "marginal_ratios",
+    "add_arguments",
+    "main",
+]
