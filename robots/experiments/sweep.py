@@ -17,7 +17,8 @@ file, from ``--grid NAME=V1,V2,...`` flags, or from both (a flag replaces the fi
     goal_bias = [0.05, 0.1, 0.2]
 
 A one-valued axis is a fixed setting (in every job, in no plot). The named settings
-(:data:`SETTINGS`) are the planner settings (``robots.experiments.trial.PlannerSettings``),
+(:data:`SETTINGS`) are the planner settings (``robots.experiments.trial.PlannerSettings``; not
+``max_time_s``, a wall-time budget that would make records depend on the machine),
 ``n_demos`` (the manifold is trained on the first ``n`` demonstrations, the original first) and
 the evaluator's thresholds (``robots.sim.RolloutConfig`` fields). Every name and value is checked
 before any work.
@@ -141,6 +142,7 @@ def _settings() -> dict[str, Setting]:
         Setting("crrt_norm", "planner", _choice(1, 2), "cRRT's metric: 1 (paper) or 2"),
         Setting("manifold_tolerance", "planner", _positive, "mRRT's start/goal tolerance [rad]"),
         Setting("sampling", "planner", _choice("box", "manifold"), "mRRT's random samples"),
+        Setting("backend", "planner", _choice("auto", "torch", "compiled"), "mRRT's manifold code"),
         Setting("n_demos", "demos", _positive_int, "demonstrations the manifold is trained on"),
     ]
     rollout = {
@@ -394,18 +396,20 @@ def split_point(point: Mapping[str, Any]) -> tuple[dict, int | None, dict]:
     return planner, n_demos, rollout
 
 
+VOLATILE_TRAINING = ("time_s", "cached", "retrained")
+
+
 def stable_setup_json(setup) -> dict[str, Any]:
     """A ``TaskSetup``'s JSON without what differs between a fresh training and a cache hit
-    (timings, the ``cached`` flag), so that job params, and so resumes, do not depend on it."""
+    (timings, the ``cached`` and ``retrained`` flags), so that job params, and so resumes, do
+    not depend on it."""
     data = setup.to_json()
     training = data.get("training")
     if isinstance(training, Mapping):
-        from ..runner import strip_timings
-
         data["training"] = {
             k: v
-            for k, v in strip_timings(dict(training)).items()
-            if k not in ("cached", "retrained")
+            for k, v in training.items()
+            if k not in VOLATILE_TRAINING and not k.endswith("_time_s")
         }
     return data
 
@@ -671,6 +675,7 @@ def plot_ratios(spec, task_names, records, info, axis: str, path: Path) -> None:
         if numeric and min(xs) > 0 and max(xs) / min(xs) >= 4:
             ax.set_xscale("log")
         ax.set_xticks(xs, [format_value(v) for v in values])
+        ax.minorticks_off()  # a log axis's minor labels would overlay the values
         ax.set_ylim(bottom=0)
     axes[0].set_ylabel("ratio (other settings pooled)")
     axes[-1].legend()

@@ -170,6 +170,18 @@ def _comparable(out):
     return sorted((r.comparable() for r in recs), key=lambda r: r["job_id"])
 
 
+def assert_same_records(a, b):
+    """Records equal, timings aside; ``smoothness`` to 1e-12 relative: it comes from
+    ``torch.linalg.lstsq``, whose MKL rounding varies in the last bits from call to call on the
+    same input (memory alignment), even in one process. Everything else is bit-identical."""
+    assert [r["job_id"] for r in a] == [r["job_id"] for r in b]
+    for x, y in zip(a, b, strict=True):
+        x, y = json.loads(json.dumps(x)), json.loads(json.dumps(y))
+        sx, sy = x["record"].pop("smoothness"), y["record"].pop("smoothness")
+        assert sx == pytest.approx(sy, rel=1e-12, abs=1e-15), (x["job_id"], sx - sy)
+        assert x == y
+
+
 def test_a_tiny_sweep_writes_records_points_report_and_plots(tmp_path, cache):
     out = tmp_path / "sweep"
     assert run([*TINY, "--trials", "1", "--workers", "1", "--cache", str(cache),
@@ -204,8 +216,10 @@ def test_a_tiny_sweep_writes_records_points_report_and_plots(tmp_path, cache):
     assert f"| {ratio:.2f} |" in line
 
 
-def test_resume_after_a_partial_run_runs_only_the_rest(tmp_path, cache, monkeypatch):
+def test_resume_after_a_partial_run_runs_only_the_rest(tmp_path, monkeypatch):
     out = tmp_path / "sweep"
+    # a fresh model cache: the first run trains, the resumed one loads (same job params)
+    cache = tmp_path / "models"
     argv = [*TINY, "--trials", "1", "--workers", "1", "--cache", str(cache), "--out", str(out)]
     assert run(argv) == 0
     full = _comparable(out)
@@ -223,7 +237,7 @@ def test_resume_after_a_partial_run_runs_only_the_rest(tmp_path, cache, monkeypa
     )
     assert run([*argv, "--resume"]) == 0
     assert len(ran) == 2 and not set(ran) & kept
-    assert _comparable(out) == full
+    assert_same_records(_comparable(out), full)
     sweep = json.loads((out / "sweep.json").read_text())
     assert sweep["n_resumed"] == 2
 
@@ -236,10 +250,43 @@ def test_a_sweep_on_ray_gives_the_local_records(tmp_path, cache):
     assert run([*base, "--backend", "ray", "--workers", "2", "--out", str(tmp_path / "ray")]) == 0
     assert not ray.is_initialized()
     local, remote = _comparable(tmp_path / "local"), _comparable(tmp_path / "ray")
-    assert len(local) == 4 and [r["job_id"] for r in remote] == [r["job_id"] for r in local]
-    for a, b in zip(local, remote, strict=True):
-        # smoothness comes from torch.linalg.lstsq, whose LAPACK rounding differs between
-        # processes in the last bits (seen: 1e-16 relative); everything else is bit-identical
-        sa, sb = a["record"].pop("smoothness"), b["record"].pop("smoothness")
-        assert sa == pytest.approx(sb, rel=1e-12, abs=1e-15), (a["job_id"], sa - sb)
-        assert a == b
+    assert len(local) == 4
+    assert_same_records(local, remote)
+
+
+def test_a_model_per_task_and_n_demos_prepared_once(tmp_path, monkeypatch):
+    from robots.experiments.trial import TaskSetup
+    from robots.runner import RunSummary
+
+    calls, seen = [], {}
+
+    def fake_prepare(task, cache_dir, *, robot=None, trajectories=None, **kw):
+        calls.append((task.name, None if trajectories is None else tuple(trajectories)))
+        n = len(calls)
+        training = {"time_s": 1.0, "cached": n > 1, "key": "k"}
+        return TaskSetup(task.name, None, f"model-{n}", 0.1, [0.0] * 10, [1.0] * 10,
+                         [-1.0] * 10, [2.0] * 10, training=training)  # fmt: skip
+
+    def fake_run(jobs, worker, cfg, context=None):
+        seen["jobs"] = jobs
+        return RunSummary(records=[], n_jobs=len(jobs))
+
+    monkeypatch.setattr("robots.experiments.trial.prepare_task", fake_prepare)
+    monkeypatch.setattr("robots.runner.run_jobs", fake_run)
+    argv = ["--tasks", "step", "kick", "--grid", "n_demos=2,3", "--grid", "goal_bias=0.1,0.2",
+            "--grid", "max_tilt_deg=25", "--trials", "2",
+            "--out", str(tmp_path / "out")]  # fmt: skip
+    assert run(argv) == 0
+    assert calls == [("step", (0, 1)), ("step", (0, 1, 2)), ("kick", (0, 1)), ("kick", (0, 1, 2))]
+    jobs = seen["jobs"]
+    assert len(jobs) == 2 * 4 * 2 * 2 and len({j.id for j in jobs}) == len(jobs)
+    by_id = {j.id: j.params for j in jobs}
+    a = by_id["kick/n_demos=3,goal_bias=0.2,max_tilt_deg=25/mRRT/trial-001"]
+    assert a["setup"]["checkpoint"] == "model-4" and a["seed"] == 1
+    assert a["settings"]["goal_bias"] == 0.2 and a["rollout"] == {"max_tilt_deg": 25.0}
+    assert a["setup"]["training"] == {"key": "k"}  # no timings nor cache flag in job params
+    b = by_id["kick/n_demos=3,goal_bias=0.1,max_tilt_deg=25/cRRT/trial-000"]
+    c = by_id["step/n_demos=2,goal_bias=0.2,max_tilt_deg=25/cRRT/trial-000"]
+    assert (b["setup"]["checkpoint"], c["setup"]["checkpoint"]) == ("model-4", "model-1")
+    rows = list(csv.DictReader((tmp_path / "out" / "points.csv").open()))
+    assert len(rows) == 2 * 4 * 2 and all(r["trials"] == "0" for r in rows)
