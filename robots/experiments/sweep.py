@@ -700,8 +700,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "grid_file",
         nargs="?",
         metavar="GRID",
-        help=f"a TOML grid file, or a shipped one's name ({', '.join(shipped_grids())}); "
-        "flags below override its keys",
+        help="a TOML (or YAML) grid file, or the name of a shipped one: "
+        f"{', '.join(shipped_grids())}; the flags below override its keys",
     )
     p.add_argument(
         "--grid",
@@ -716,7 +716,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--planners", nargs="+", help="planners (default: cRRT mRRT)")
     p.add_argument("--trials", type=positive_int, help="trials per point and planner (10)")
     p.add_argument("--seed", type=seed, help="trial i uses planner seed SEED + i (0)")
-    p.add_argument("--out", type=Path, default=Path("results/sweep"), help="results folder")
+    p.add_argument(
+        "--out", type=Path, default=Path("results/sweep"), help="results folder (results/sweep)"
+    )
     p.add_argument(
         "--cache",
         type=Path,
@@ -792,7 +794,13 @@ def _error(msg: str) -> int:
 
 
 def main(args: argparse.Namespace) -> int:
-    """Run ``mrrt sweep`` with parsed flags; returns the exit status (2: invalid input)."""
+    """Run ``mrrt sweep`` with parsed flags.
+
+    Returns:
+        The exit status: 0 done, 1 done but some jobs failed (in the records and
+        ``points.csv``'s ``failed_jobs``), 2 invalid input (nothing run, nothing written), or
+        the interrupt's status after SIGINT/SIGTERM (the records kept for ``--resume``).
+    """
     from ..runner import OutputDirError, ResultSet, RunInterrupted, RunnerError, check_output_dir
     from .cli_common import runner_config
 
