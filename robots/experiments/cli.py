@@ -166,10 +166,6 @@ def _demos_plot(args) -> int:
     demos = _load_demos(args.file)
     out = args.output or Path(args.file).with_suffix(".png")
     robot = load()
-    from ..sim import kinematics
-
-    if not hasattr(kinematics, "SOLE_HALF"):  # diagnostics.py still imports the old constant
-        kinematics.SOLE_HALF = tuple(float(v) for v in robot.sole_half["r"])
     fig = plot_demonstrations(robot, demos, out)
     plt.close(fig)
     print(f"-> {out}")
