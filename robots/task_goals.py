@@ -19,6 +19,13 @@ are nearest the target. The candidates that reach the target (error <= ``reach_t
 checked statically by the evaluator (placed at q, servos held at q: valid), and must end in the
 task's support phase; the best one that passes is the goal.
 
+On the manifold, twice over: the learned tangent field is not integrable, so a point reached by
+tangential moves from a training point ("previous" projection start) can lie some way from its
+projection started at the nearest training point, which is what mRRT measures
+(``ManifoldRRTConfig.manifold_tolerance``). ``max_off_manifold`` refuses such candidates (as not
+reached); ``projection_start="anchor"`` projects every step from the nearest training point
+instead, and "auto" tries "previous", then "anchor". Every result reports ``off_manifold``.
+
 Expected failures are a status in the result, not an exception: "unreachable" (no start got
 within ``reach_tol``; the message says "unreachable: best error X mm") or "unstable" (some
 reached, none passed the static check). :meth:`TaskGoalResult.raise_for_status` turns them into
@@ -29,7 +36,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import torch
@@ -41,6 +48,7 @@ from .khr2hv import Humanoid
 from .sim import Kinematics, RolloutEvaluator
 
 SUPPORTS = ("double", "left", "right")
+PROJECTION_STARTS = ("previous", "anchor", "auto")
 
 
 class UnreachableGoalError(RobotError):
@@ -73,6 +81,16 @@ class TaskGoalConfig:
         yaw_weight: weight of the yaw error when a target yaw is given [m/rad].
         static_check: run the evaluator's static check (placement stable, support phase).
         projection: settings of the projection back onto the manifold after each step.
+        projection_start: where each step's projection starts: "previous" (the iterate before
+            the step: the goal is reached by tangential moves from a training point) or
+            "anchor" (the nearest training point, as :class:`torchmanifold.Projection` does by
+            default and as mRRT checks that its goal is on the manifold; the reachable set
+            is then patched together from the anchors' neighbourhoods and the solver can stall
+            a few mm short), or "auto" ("previous", then "anchor" if that found no goal; the
+            result with a goal, else the one with the smaller error).
+        max_off_manifold: refuse a candidate whose distance from its own projection (started
+            at the nearest training point: mRRT's ``manifold_tolerance`` check) exceeds this
+            [rad]; None: no such check.
     """
 
     n_starts: int = 8
@@ -84,8 +102,22 @@ class TaskGoalConfig:
     yaw_weight: float = 0.05
     static_check: bool = True
     projection: ProjectionConfig = field(default_factory=ProjectionConfig)
+    projection_start: str = "previous"
+    max_off_manifold: float | None = None
 
     def __post_init__(self) -> None:
+        if self.projection_start not in PROJECTION_STARTS:
+            raise InvalidConfigurationError(
+                f"projection_start must be one of {PROJECTION_STARTS}; "
+                f"got {self.projection_start!r}"
+            )
+        v = self.max_off_manifold
+        if v is not None and (
+            isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0
+        ):
+            raise InvalidConfigurationError(
+                f"max_off_manifold must be a finite number > 0 [rad] or None; got {v!r}"
+            )
         for name in ("n_starts", "max_iter"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -117,12 +149,18 @@ class TaskGoalResult:
         yaw_error: |swing_yaw - target yaw| [rad], or None when no yaw was asked.
         support: the support phase the static check ended in ("" when not checked).
         manifold_residual: tangential residual of the goal's last projection [rad].
+        off_manifold: distance of the goal from its projection started at the nearest
+            training point (what mRRT's ``manifold_tolerance`` bounds) [rad].
         candidates: (R, 10) every start's end point [rad].
         candidate_errors: (R,) their foot errors [m].
         candidate_static: R strings: the static check's reason per candidate ("ok", the
-            evaluator's reason, "wrong support: ...", or "not reached").
+            evaluator's reason, "wrong support: ...", "off the manifold: ..." or "not
+            reached").
+        candidate_off_manifold: (R,) their ``off_manifold`` [rad].
         iterations: iterations run.
         time_s: wall time [s].
+        projection_start: the projection start the result was found with ("previous" or
+            "anchor"; see :class:`TaskGoalConfig`).
     """
 
     status: str
@@ -134,11 +172,14 @@ class TaskGoalResult:
     yaw_error: float | None
     support: str
     manifold_residual: float
+    off_manifold: float
     candidates: np.ndarray
     candidate_errors: np.ndarray
     candidate_static: list[str]
+    candidate_off_manifold: np.ndarray
     iterations: int
     time_s: float
+    projection_start: str = "previous"
 
     @property
     def success(self) -> bool:
@@ -230,6 +271,20 @@ def solve_task_goal(
             f"the model must live in the 10 planning joints; got D={model.ambient_dim}"
         )
     kin = kinematics or Kinematics(robot)
+    if cfg.projection_start == "auto":
+        args = (robot, model, target, target_yaw, stance, end_support, evaluator)
+        first = solve_task_goal(*args, replace(cfg, projection_start="previous"), kin)
+        if first.success:
+            return first
+        second = solve_task_goal(*args, replace(cfg, projection_start="anchor"), kin)
+
+        def rank(res: TaskGoalResult) -> tuple:  # a goal; then on the manifold; then the error
+            lim = cfg.max_off_manifold
+            return (not res.success, lim is not None and res.off_manifold > lim, res.error)
+
+        best = min(first, second, key=rank)
+        best.time_s = time.perf_counter() - t0
+        return best
     dtype = kin.dtype
     tgt = torch.tensor(target, dtype=dtype)
     lo = torch.tensor(robot.planning_lower, dtype=dtype)
@@ -249,6 +304,7 @@ def solve_task_goal(
     r = min(cfg.n_starts, len(anchors))
     x = anchors[start_err.argsort()[:r]].clone()  # (R, 10)
     proj = Projection(model, cfg.projection)
+    anchor_start = cfg.projection_start == "anchor"
     cap = cfg.max_step * model.neighbour_scale
     with torch.no_grad():
         err = residual(x).norm(dim=1)
@@ -281,7 +337,7 @@ def solve_task_goal(
             n = step.norm(dim=1, keepdim=True)
             step = step * (cap / n.clamp_min(cap))
             cand = torch.minimum(torch.maximum(xa.detach() + step, lo), hi)
-            pr = proj(cand, start=xa.detach())
+            pr = proj(cand, start=None if anchor_start else xa.detach())
             new = torch.minimum(torch.maximum(pr.points, lo), hi)
             new_err = residual(new).norm(dim=1)
             better = new_err < err[idx]
@@ -293,10 +349,16 @@ def solve_task_goal(
     with torch.no_grad():
         pos, yaw = swing_pose(kin, x, stance)
         perr = (pos - tgt).norm(dim=1)
+        off = (proj(x).points - x).norm(dim=1)  # mRRT's check: projected from the nearest anchor
     xs = x.numpy().copy()
     perr_np = perr.numpy().copy()
-    reached = perr_np <= cfg.reach_tol
+    off_np = off.numpy().copy()
+    near = perr_np <= cfg.reach_tol
+    on = np.ones(r, bool) if cfg.max_off_manifold is None else off_np <= cfg.max_off_manifold
+    reached = near & on
     static = ["not reached"] * r
+    for i in np.flatnonzero(near & ~on):
+        static[i] = f"off the manifold: {off_np[i]:.3g} rad (limit {cfg.max_off_manifold:.3g})"
     supports = [""] * r
     if cfg.static_check and reached.any():
         own = evaluator is None
@@ -316,7 +378,7 @@ def solve_task_goal(
             else:
                 static[i] = "ok"
     elif reached.any():
-        static = ["ok" if ok else "not reached" for ok in reached]
+        static = ["ok" if ok else s for ok, s in zip(reached, static, strict=True)]
     passing = np.flatnonzero(np.array(static) == "ok")
     if len(passing):
         best = int(passing[np.argmin(perr_np[passing])])
@@ -330,9 +392,14 @@ def solve_task_goal(
             + ")"
         )
     else:
-        best = int(np.argmin(perr_np))
+        pool = np.flatnonzero(on) if on.any() else np.arange(r)
+        best = int(pool[np.argmin(perr_np[pool])])
         status = "unreachable"
         message = f"unreachable: best error {1e3 * perr_np[best]:.1f} mm"
+        if not on[best]:
+            message += (
+                f", {off_np[best]:.3g} rad off the manifold (limit {cfg.max_off_manifold:.3g})"
+            )
     yaw_b = float(yaw[best])
     yaw_err = None
     if target_yaw is not None:
@@ -347,11 +414,14 @@ def solve_task_goal(
         yaw_error=yaw_err,
         support=supports[best],
         manifold_residual=float(man_res[best]),
+        off_manifold=float(off_np[best]),
         candidates=xs,
         candidate_errors=perr_np,
         candidate_static=static,
+        candidate_off_manifold=off_np,
         iterations=it,
         time_s=time.perf_counter() - t0,
+        projection_start=cfg.projection_start,
     )
 
 

@@ -159,3 +159,37 @@ def test_task_space_goal_region(robot, evaluator, kin, kick):
     off = solve_task_goal(robot, model, target + [0.05, 0, 0], evaluator=evaluator, kinematics=kin)
     with pytest.raises(UnreachableGoalError):
         TaskSpaceGoal.from_result(robot, off, target + [0.05, 0, 0], kinematics=kin)
+
+
+def test_goal_off_the_planners_manifold_is_refused(robot, kin, kick):
+    """mRRT checks a goal against its projection started at the nearest training point. A goal
+    reached by tangential moves ("previous") can lie farther from that than max_off_manifold:
+    refused, and the message says so; "anchor" finds one on it; "auto" falls back to "anchor"."""
+    demos, model = kick
+    target = _foot(kin, demos.goal) + np.array([0.005, 0.0, 0.0])
+    proj = torchmanifold.Projection(model)
+
+    def off(q):
+        return float(np.linalg.norm(proj(torch.tensor(q)[None]).points[0].numpy() - q))
+
+    free = solve_task_goal(robot, model, target, config=TaskGoalConfig(static_check=False),
+                           kinematics=kin)  # fmt: skip
+    assert free.success, free.message
+    assert free.off_manifold == pytest.approx(off(free.q), abs=1e-9)
+    reached = free.candidate_errors <= TaskGoalConfig().reach_tol
+    limit = 0.5 * free.candidate_off_manifold[reached].min()
+    assert limit > 1e-3, free.candidate_off_manifold  # the case this test is about
+    for mode, want in (("previous", "unreachable"), ("anchor", "ok"), ("auto", "ok")):
+        cfg = TaskGoalConfig(static_check=False, projection_start=mode, max_off_manifold=limit)
+        r = solve_task_goal(robot, model, target, config=cfg, kinematics=kin)
+        assert r.status == want, (mode, r.message)
+        if want == "ok":
+            assert r.projection_start == "anchor" and r.error <= cfg.reach_tol
+            assert off(r.q) <= limit, off(r.q)
+        else:
+            assert "off the manifold" in r.message, r.message
+            assert all(s.startswith("off the manifold") for s in r.candidate_static
+                       if s != "not reached"), r.candidate_static  # fmt: skip
+    for bad in ({"projection_start": "nearest"}, {"max_off_manifold": 0.0}):
+        with pytest.raises(robots.InvalidConfigurationError, match=next(iter(bad))):
+            TaskGoalConfig(**bad)
