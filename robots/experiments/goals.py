@@ -1,0 +1,696 @@
+"""`mrrt goals`: plan to held-out task-space targets of each task's demonstration family.
+
+The generalisation experiment (issue 10, item 4). For each task (step, kick, backstep) the
+manifold is trained on its family (:func:`robots.demonstrations.load_family`) *minus* held-out
+parameter values; each held-out demonstration gives a target, the final position of its swing
+sole relative to the stance sole (kinematics of its last sample, the frame of
+:func:`robots.sim.relative_swing`). A held-out value between the smallest and the largest trained
+value is an *interpolation* target, one outside that range an *extrapolation* target.
+
+The goal configuration of a target is solved on the learned manifold
+(:func:`robots.solve_task_goal` with the task's end support, no farther from the manifold than
+mRRT accepts); cRRT and mRRT then plan from the family's common standing start to that same goal,
+each successful path is executed as one continuous motion (:func:`robots.sim.execute`, default
+:class:`~robots.sim.ExecutionConfig`) and its *physical* foot error at the end is measured
+against the target. A target without a goal ("unreachable: best error X mm", or "unstable") is
+not planned: its trials are recorded as unsuccessful with that reason.
+
+Default held-out design (:data:`HOLDOUT`): the smallest and the largest value of each family
+(extrapolation below and above the trained range) and one inside (interpolation), all three held
+out of one training set per task. ``--quick`` keeps the interpolation target and the upper
+extrapolation target, 2 trials and 1000 iterations.
+
+Outputs (one :class:`robots.runner.ResultSet`): ``trials.csv`` (one row per task x target x
+planner x trial), ``targets.csv`` and ``goals.json`` (the split, the target, the solver's status
+and error per target), ``goals.png`` (success, executable rate and physical error against the
+target parameter), ``records.jsonl`` and ``report.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from ..demonstrations import TARGETS, Task, load_family
+from ..exceptions import RobotError
+from ..task_goals import TaskGoalConfig, solve_task_goal, swing_pose
+from . import cli_common
+from .trial import PlannerSettings, TaskSetup, TrialWorker, prepare_task
+
+TASKS = ("step", "kick", "backstep")
+PLANNERS = ("cRRT", "mRRT")
+KINDS = ("interpolation", "extrapolation")
+
+HOLDOUT: dict[str, tuple[float, ...]] = {
+    "step": (0.015, 0.035, 0.05),
+    "kick": (0.0, 0.045, 0.09),
+    "backstep": (0.015, 0.035, 0.05),
+}
+"""Held-out parameter values per task (commanded sole offsets [m], members of the family)."""
+
+QUICK_HOLDOUT: dict[str, tuple[float, ...]] = {
+    "step": (0.035, 0.05),
+    "kick": (0.045, 0.09),
+    "backstep": (0.035, 0.05),
+}
+"""``--quick``: one interpolation and one (upper) extrapolation target per task."""
+
+COLUMNS = (
+    "task", "target", "kind", "planner", "trial", "success", "executable", "task_error_mm",
+    "n_samples", "n_invalid", "planning_time_s",
+    "parameter", "value", "seed", "goal_status", "goal_error_mm", "exec_reason", "end_support",
+    "path_length", "tree_size", "iterations",
+)  # fmt: skip
+"""Columns of ``trials.csv``: the issue's eleven first, then context."""
+
+
+@dataclass(frozen=True)
+class GoalsConfig:
+    """One run of the goals experiment.
+
+    Attributes:
+        tasks: tasks among "step", "kick", "backstep".
+        trials: trials per target and planner; trial i of both planners uses seed ``seed + i``.
+        seed: base seed.
+        holdout: per task, the held-out parameter values (each a member of the family); tasks
+            missing here use :data:`HOLDOUT`.
+        settings: planner settings, the same for every task and target.
+        planners: planner names in the registry.
+        execution: the continuous execution's timing settings (fields of
+            :class:`~robots.sim.ExecutionConfig` as a dict; ``{}``: defaults).
+        solver: the goal solver's settings; ``max_off_manifold`` defaults to 0.9 times
+            ``settings.manifold_tolerance`` (a goal that mRRT would refuse is no goal).
+        bound_margin: see :func:`robots.experiments.prepare_task`.
+        bound_floor: see :func:`robots.experiments.prepare_task` [rad].
+    """
+
+    tasks: tuple[str, ...] = TASKS
+    trials: int = 10
+    seed: int = 0
+    holdout: Mapping[str, tuple[float, ...]] = field(default_factory=lambda: dict(HOLDOUT))
+    settings: PlannerSettings = field(default_factory=PlannerSettings)
+    planners: tuple[str, ...] = PLANNERS
+    execution: Mapping[str, Any] = field(default_factory=dict)
+    solver: TaskGoalConfig | None = None
+    bound_margin: float = 0.5
+    bound_floor: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not self.tasks or len(set(self.tasks)) != len(self.tasks):
+            raise RobotError(f"tasks must be distinct names among {TASKS}; got {self.tasks!r}")
+        for t in self.tasks:
+            if t not in TASKS:
+                raise RobotError(f"unknown task {t!r}; choose among {TASKS}")
+        for name in ("trials",):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise RobotError(f"{name} must be an integer >= 1; got {v!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise RobotError(f"seed must be an integer >= 0; got {self.seed!r}")
+        from .backends import get
+
+        for p in self.planners:
+            get(p)
+
+    def held_out(self, task: str) -> tuple[float, ...]:
+        return tuple(self.holdout.get(task, HOLDOUT[task]))
+
+    def solver_config(self) -> TaskGoalConfig:
+        if self.solver is not None:
+            return self.solver
+        return TaskGoalConfig(
+            projection_start="auto", max_off_manifold=0.9 * self.settings.manifold_tolerance
+        )
+
+
+@dataclass(frozen=True)
+class Target:
+    """One held-out target of a task.
+
+    Attributes:
+        task: the task.
+        label: its name in tables and job ids ("step_length=0.035").
+        kind: "interpolation" or "extrapolation".
+        parameter: the family parameter's name.
+        value: the held-out (commanded) parameter value [m].
+        index: the held-out demonstration's index in the family.
+        position: (3,) the target: the demonstration's final swing-sole position in the stance
+            frame [m].
+        train_range: (lo, hi) the trained parameter values' range [m].
+    """
+
+    task: str
+    label: str
+    kind: str
+    parameter: str
+    value: float
+    index: int
+    position: tuple[float, float, float]
+    train_range: tuple[float, float]
+
+
+def family_split(task: str, held_out: Sequence[float]) -> tuple[list[int], list[tuple[int, str]]]:
+    """The training indices and the held-out (index, kind) pairs of a task's family.
+
+    Args:
+        task: the task (its family: :func:`robots.demonstrations.load_family`).
+        held_out: held-out parameter values; each must be a family member (to 1e-9).
+
+    Returns:
+        ``(train, held)``: the family indices trained on (ascending) and, per held-out value,
+        its index and "interpolation" (strictly inside the trained range) or "extrapolation".
+
+    Raises:
+        RobotError: a value that is not in the family, a repeated value, or fewer than two
+            trajectories left to train on.
+    """
+    values = list(load_family(task).parameters)
+    held: list[int] = []
+    for v in held_out:
+        hits = [i for i, p in enumerate(values) if abs(p - float(v)) <= 1e-9]
+        if not hits:
+            raise RobotError(f"task {task!r}: {v!r} is not a family value; choose among {values}")
+        if hits[0] in held:
+            raise RobotError(f"task {task!r}: held-out value {v!r} is repeated")
+        held.append(hits[0])
+    train = [i for i in range(len(values)) if i not in held]
+    if len(train) < 2:
+        raise RobotError(
+            f"task {task!r}: holding out {list(held_out)} leaves {len(train)} trajectories; "
+            "the manifold needs at least 2"
+        )
+    lo, hi = min(values[i] for i in train), max(values[i] for i in train)
+    return train, [(i, "interpolation" if lo < values[i] < hi else "extrapolation") for i in held]
+
+
+def final_swing_position(kin, q, stance: str = "r") -> np.ndarray:
+    """(3,) the swing sole's position in the stance frame of a configuration [m].
+
+    Args:
+        kin: a :class:`robots.Kinematics`.
+        q: (10,) planning configuration [rad].
+        stance: the stance foot, "l" or "r".
+    """
+    x = torch.as_tensor(np.asarray(q, dtype=float), dtype=kin.dtype).reshape(1, -1)
+    with torch.no_grad():
+        return swing_pose(kin, x, stance)[0][0].numpy().copy()
+
+
+def family_task(task: str) -> Task:
+    """The task with its family as demonstrations (and its shipped task-space target)."""
+    return Task(task, load_family(task), None, TARGETS[task])
+
+
+def make_targets(task: str, held_out: Sequence[float], robot) -> tuple[list[int], list[Target]]:
+    """The training indices and the :class:`Target` of every held-out value of a task."""
+    demos = load_family(task)
+    train, held = family_split(task, held_out)
+    name = demos.parameter["name"]
+    lo = min(demos.parameters[i] for i in train)
+    hi = max(demos.parameters[i] for i in train)
+    from ..sim import Kinematics
+
+    kin = Kinematics(robot)
+    stance = TARGETS[task].stance_foot
+    targets = []
+    for i, kind in held:
+        v = float(demos.parameters[i])
+        pos = final_swing_position(kin, demos.trajectories[i][-1], stance)
+        targets.append(
+            Target(task, f"{name}={v:g}", kind, name, v, i, tuple(map(float, pos)), (lo, hi))
+        )
+    return train, targets
+
+
+def solve_goals(setup: TaskSetup, targets: Sequence[Target], robot, evaluator, config) -> list:
+    """The goal solver's result per target (on the setup's learned manifold)."""
+    import torchmanifold
+
+    model = torchmanifold.load(setup.checkpoint)
+    return [
+        solve_task_goal(
+            robot,
+            model,
+            t.position,
+            stance=setup.stance,
+            end_support=setup.end_support,
+            evaluator=evaluator,
+            config=config,
+        )
+        for t in targets
+    ]
+
+
+def _goal_json(g) -> dict[str, Any]:
+    return {
+        "status": g.status,
+        "message": g.message,
+        "error_mm": g.error_mm,
+        "off_manifold": g.off_manifold,
+        "support": g.support,
+        "projection_start": g.projection_start,
+        "q": g.q.tolist(),
+        "swing_position": g.swing_position.tolist(),
+        "solve_time_s": g.time_s,
+    }
+
+
+def _job_id(t: Target, planner: str, trial: int) -> str:
+    return f"{t.task}/{t.label}/{planner}/trial-{trial:03d}"
+
+
+def build_jobs(cfg: GoalsConfig, plan: Sequence[dict]):
+    """The runner's jobs: every task x target with a goal x planner x trial."""
+    from ..runner import Job
+
+    jobs = []
+    settings = cfg.settings.to_json()
+    for item in plan:
+        setup = replace(item["setup"], training={})  # a training summary has timings, cache flags
+        for t, g in zip(item["targets"], item["goals"], strict=True):
+            if g["status"] != "ok":
+                continue
+            for planner in cfg.planners:
+                for trial in range(cfg.trials):
+                    params = {
+                        "setup": setup.to_json(),
+                        "planner": planner,
+                        "seed": cfg.seed + trial,
+                        "settings": settings,
+                        "goal": g["q"],
+                        "target": list(t.position),
+                        "execution": dict(cfg.execution),
+                        "labels": {"target": t.label, "kind": t.kind, "trial": trial},
+                    }
+                    jobs.append(Job(_job_id(t, planner, trial), params))
+    return jobs
+
+
+def trial_rows(cfg: GoalsConfig, plan: Sequence[dict], by_id: Mapping[str, Any]) -> list[dict]:
+    """One row per task x target x planner x trial (columns :data:`COLUMNS`).
+
+    A target without a goal and a job that failed (its worker raised) give unsuccessful rows
+    whose ``exec_reason`` says why.
+    """
+    rows = []
+    for item in plan:
+        for t, g in zip(item["targets"], item["goals"], strict=True):
+            for planner in cfg.planners:
+                for trial in range(cfg.trials):
+                    row = dict.fromkeys(COLUMNS)
+                    row.update(
+                        task=t.task, target=t.label, kind=t.kind, planner=planner, trial=trial,
+                        parameter=t.parameter, value=t.value, seed=cfg.seed + trial,
+                        goal_status=g["status"], goal_error_mm=g["error_mm"],
+                        success=False, executable=False, n_samples=0, n_invalid=0,
+                        planning_time_s=0.0,
+                    )  # fmt: skip
+                    jr = by_id.get(_job_id(t, planner, trial))
+                    if g["status"] != "ok":
+                        row["exec_reason"] = f"no goal: {g['message']}"
+                    elif jr is None or not jr.ok:
+                        err = "not run" if jr is None else (jr.error or "failed").strip()
+                        row["exec_reason"] = "trial failed: " + err.splitlines()[-1][:200]
+                    else:
+                        r = jr.record
+                        for k in ("success", "executable", "task_error_mm", "n_samples",
+                                  "n_invalid", "planning_time_s", "exec_reason", "end_support",
+                                  "path_length", "tree_size", "iterations"):  # fmt: skip
+                            row[k] = r.get(k)
+                    rows.append(row)
+    return rows
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return "" if math.isnan(v) else f"{v:.6g}"
+    return str(v)
+
+
+def to_csv(rows: Sequence[Mapping], columns: Sequence[str]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in rows:
+        w.writerow([_fmt(r.get(c)) for c in columns])
+    return buf.getvalue()
+
+
+def summarise(rows: Sequence[Mapping]) -> list[dict]:
+    """Per task x target x planner: success and executable rates, median physical error.
+
+    The median error is over the executable trials (those that ran start to goal); also given
+    over every executed path (``median_error_all_mm``: a path that failed on the way still ends
+    somewhere).
+    """
+    groups: dict[tuple, list[Mapping]] = {}
+    for r in rows:
+        groups.setdefault((r["task"], r["target"], r["planner"]), []).append(r)
+    out = []
+    for (task, target, planner), rs in groups.items():
+        ok = [r["task_error_mm"] for r in rs if r["executable"] and r["task_error_mm"] is not None]
+        ran = [r["task_error_mm"] for r in rs if r["task_error_mm"] is not None]
+        out.append({
+            "task": task, "target": target, "planner": planner, "kind": rs[0]["kind"],
+            "value": rs[0]["value"], "goal_status": rs[0]["goal_status"], "n": len(rs),
+            "n_success": sum(bool(r["success"]) for r in rs),
+            "n_executable": sum(bool(r["executable"]) for r in rs),
+            "median_error_mm": float(np.median(ok)) if ok else None,
+            "median_error_all_mm": float(np.median(ran)) if ran else None,
+            "median_samples": float(np.median([r["n_samples"] for r in rs])),
+        })  # fmt: skip
+    return out
+
+
+def _num(v, nd=1) -> str:
+    return "–" if v is None else f"{v:.{nd}f}"
+
+
+def report_markdown(cfg: GoalsConfig, plan, summary, rows, times: Mapping[str, float]) -> str:
+    """The report: design, per-target goal status, and per kind and planner the rates."""
+    lines = [
+        "# Generalisation to held-out goals (`mrrt goals`)",
+        "",
+        f"Tasks {', '.join(cfg.tasks)}; {cfg.trials} trials per target and planner "
+        f"(seeds {cfg.seed}..{cfg.seed + cfg.trials - 1}); planner settings "
+        f"`{json.dumps(cfg.settings.to_json())}`; execution `{json.dumps(dict(cfg.execution))}` "
+        "(empty: ExecutionConfig defaults).",
+        "",
+        "Each task's manifold is trained on its demonstration family minus the held-out values; "
+        "a held-out demonstration's final swing-sole position (stance frame, kinematics) is the "
+        "target; the goal configuration is solved on the learned manifold and given to both "
+        "planners; every found path is executed as one continuous motion and the physical "
+        "foot error at its end is measured. `executable` = the continuous execution passed "
+        "start to goal (with the task's end support); the error medians are over the "
+        "executable trials.",
+        "",
+        "## Targets and goals",
+        "",
+        "| task | target | kind | trained range [mm] | target (x, y, z) [mm] | goal solver | "
+        "goal error [mm] | off manifold [rad] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for item in plan:
+        for t, g in zip(item["targets"], item["goals"], strict=True):
+            pos = ", ".join(f"{1e3 * v:.1f}" for v in t.position)
+            rng = f"{1e3 * t.train_range[0]:g}–{1e3 * t.train_range[1]:g}"
+            lines.append(
+                f"| {t.task} | {t.label} | {t.kind} | {rng} | ({pos}) | {g['message']} | "
+                f"{g['error_mm']:.2f} | {g['off_manifold']:.3f} |"
+            )
+    lines += [
+        "",
+        "## Per target",
+        "",
+        "| task | target | kind | planner | success | executable | median error [mm] "
+        "| median error, every executed path [mm] | median samples |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for s in summary:
+        lines.append(
+            f"| {s['task']} | {s['target']} | {s['kind']} | {s['planner']} | "
+            f"{s['n_success']}/{s['n']} | {s['n_executable']}/{s['n']} | "
+            f"{_num(s['median_error_mm'])} | {_num(s['median_error_all_mm'])} | "
+            f"{s['median_samples']:.0f} |"
+        )
+    lines += [
+        "",
+        "## Per task and kind",
+        "",
+        "| task | kind | planner | success | executable | median error [mm] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for task in cfg.tasks:
+        for kind in KINDS:
+            for planner in cfg.planners:
+                rs = [
+                    r for r in rows if (r["task"], r["kind"], r["planner"]) == (task, kind, planner)
+                ]
+                if not rs:
+                    continue
+                ok = [r["task_error_mm"] for r in rs if r["executable"]]
+                ok = [e for e in ok if e is not None]
+                lines.append(
+                    f"| {task} | {kind} | {planner} | {sum(bool(r['success']) for r in rs)}/"
+                    f"{len(rs)} | {sum(bool(r['executable']) for r in rs)}/{len(rs)} | "
+                    f"{_num(float(np.median(ok)) if ok else None)} |"
+                )
+    lines += [
+        "",
+        "![success, executable rate and physical error against the target](goals.png)",
+        "",
+        "Times: " + ", ".join(f"{k} {v:.0f} s" for k, v in times.items()) + ".",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def plot(summary: Sequence[Mapping], cfg: GoalsConfig, plan, path) -> None:
+    """goals.png: per task (rows) success rate, executable rate and median physical error
+    (columns) against the target parameter, one line per planner; trained range shaded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = {"cRRT": "tab:orange", "mRRT": "tab:blue"}
+    fig, axes = plt.subplots(len(cfg.tasks), 3, figsize=(12, 3.0 * len(cfg.tasks)), squeeze=False)
+    ranges = {it["setup"].task: it["targets"][0].train_range for it in plan if it["targets"]}
+    for row, task in zip(axes, cfg.tasks, strict=True):
+        for planner in cfg.planners:
+            ss = sorted((s for s in summary if (s["task"], s["planner"]) == (task, planner)),
+                        key=lambda s: s["value"])  # fmt: skip
+            x = [1e3 * s["value"] for s in ss]
+            c = colours.get(planner)
+            row[0].plot(x, [s["n_success"] / s["n"] for s in ss], "o-", color=c, label=planner)
+            row[1].plot(x, [s["n_executable"] / s["n"] for s in ss], "o-", color=c, label=planner)
+            e = [np.nan if s["median_error_mm"] is None else s["median_error_mm"] for s in ss]
+            row[2].plot(x, e, "o-", color=c, label=planner)
+        for ax, ylabel in zip(row, ("success rate", "executable rate", "median error [mm]"),
+                              strict=True):  # fmt: skip
+            if task in ranges:
+                lo, hi = ranges[task]
+                ax.axvspan(1e3 * lo, 1e3 * hi, color="0.9", zorder=0)
+            name = TARGETS[task].parameter
+            ax.set_xlabel(f"{task}: {name} [mm] (shaded: trained range)")
+            ax.set_ylabel(ylabel)
+            if ylabel != "median error [mm]":
+                ax.set_ylim(-0.05, 1.05)
+            ax.grid(alpha=0.3)
+        row[0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def prepare(cfg: GoalsConfig, cache_dir, robot, evaluator) -> list[dict]:
+    """Per task: the training split, its setup (model trained or loaded), targets and goals."""
+    solver = cfg.solver_config()
+    plan = []
+    for task in cfg.tasks:
+        train, targets = make_targets(task, cfg.held_out(task), robot)
+        setup = prepare_task(
+            family_task(task),
+            cache_dir,
+            robot=robot,
+            bound_margin=cfg.bound_margin,
+            bound_floor=cfg.bound_floor,
+            trajectories=train,
+        )
+        goals = [_goal_json(g) for g in solve_goals(setup, targets, robot, evaluator, solver)]
+        plan.append({"setup": setup, "train": train, "targets": targets, "goals": goals})
+    return plan
+
+
+def run(cfg: GoalsConfig, out, runner) -> dict:
+    """Run the experiment into a :class:`robots.runner.ResultSet` (committed at the end).
+
+    Args:
+        cfg: the experiment.
+        out: an open :class:`robots.runner.ResultSet`.
+        runner: a :class:`robots.runner.RunnerConfig` (its ``records_path`` the set's).
+
+    Returns:
+        ``{"plan", "rows", "summary", "times", "out"}``.
+    """
+    from ..khr2hv import load as load_robot
+    from ..runner import run_jobs
+    from ..sim import RolloutConfig, RolloutEvaluator
+
+    t0 = time.perf_counter()
+    robot = load_robot()
+    evaluator = RolloutEvaluator(robot, RolloutConfig(nthread=1))
+    try:
+        plan = prepare(cfg, Path(out.work) / "models", robot, evaluator)
+    finally:
+        evaluator.close()
+    t_prep = time.perf_counter() - t0
+    jobs = build_jobs(cfg, plan)
+    summary_run = run_jobs(jobs, TrialWorker, runner, context={"rollout": {"nthread": 1}})
+    t_trials = time.perf_counter() - t0 - t_prep
+    rows = trial_rows(cfg, plan, summary_run.by_id())
+    summary = summarise(rows)
+    out.write_text("trials.csv", to_csv(rows, COLUMNS))
+    target_rows = [
+        {**asdict(t), "position": None, "x_mm": 1e3 * t.position[0], "y_mm": 1e3 * t.position[1],
+         "z_mm": 1e3 * t.position[2], **{f"goal_{k}": v for k, v in g.items()
+                                         if k in ("status", "message", "error_mm", "off_manifold")}}
+        for it in plan for t, g in zip(it["targets"], it["goals"], strict=True)
+    ]  # fmt: skip
+    tcols = ("task", "label", "kind", "parameter", "value", "index", "x_mm", "y_mm", "z_mm",
+             "goal_status", "goal_message", "goal_error_mm", "goal_off_manifold")  # fmt: skip
+    out.write_text("targets.csv", to_csv(target_rows, tcols))
+    out.write_json(
+        "goals.json",
+        {
+            "config": {
+                "tasks": list(cfg.tasks), "trials": cfg.trials, "seed": cfg.seed,
+                "holdout": {t: list(cfg.held_out(t)) for t in cfg.tasks},
+                "settings": cfg.settings.to_json(), "execution": dict(cfg.execution),
+                "solver": asdict(cfg.solver_config()),
+            },
+            "tasks": [
+                {"task": it["setup"].task, "train": it["train"],
+                 "setup": it["setup"].to_json(),
+                 "targets": [{**asdict(t), "goal": g} for t, g in
+                             zip(it["targets"], it["goals"], strict=True)]}
+                for it in plan
+            ],
+            "summary": summary,
+        },
+    )  # fmt: skip
+    plot(summary, cfg, plan, out.path("goals.png"))
+    times = {
+        "preparation (training, goals)": t_prep,
+        "trials": t_trials,
+        "total": time.perf_counter() - t0,
+    }
+    out.write_text("summary.csv", to_csv(summary, tuple(summary[0]) if summary else ("task",)))
+    report = report_markdown(cfg, plan, summary, rows, times)
+    path = out.commit(report)
+    return {"plan": plan, "rows": rows, "summary": summary, "times": times, "out": path,
+            "n_failed": summary_run.n_failed}  # fmt: skip
+
+
+# ------------------------------------------------------------------------------ command line
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``mrrt goals`` flags (the runner's from :mod:`robots.experiments.cli_common`)."""
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="a quick look: 2 trials, 1000 iterations, one interpolation and one "
+        "extrapolation target per task",
+    )
+    p.add_argument("--tasks", nargs="+", choices=TASKS, help="tasks (default all three)")
+    p.add_argument(
+        "--trials", type=cli_common.positive_int, help="trials per target and planner (10)"
+    )
+    p.add_argument(
+        "--max-iterations",
+        type=cli_common.positive_int,
+        help="iteration budget per planning run (default 3000; --quick 1000)",
+    )
+    p.add_argument(
+        "--seed", type=cli_common.seed, default=0, help="trial i uses planner seed SEED + i"
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("results/goals"), help="results folder (results/goals)"
+    )
+    cli_common.add_runner_arguments(p)
+
+
+def config_from_args(args: argparse.Namespace) -> GoalsConfig:
+    """The :class:`GoalsConfig` of parsed flags."""
+    kw: dict[str, Any] = {"seed": args.seed}
+    settings = PlannerSettings()
+    if args.quick:
+        kw.update(trials=2, holdout=dict(QUICK_HOLDOUT))
+        settings = replace(settings, max_iterations=1000)
+    if args.max_iterations is not None:
+        settings = replace(settings, max_iterations=args.max_iterations)
+    if args.trials is not None:
+        kw["trials"] = args.trials
+    if args.tasks:
+        kw["tasks"] = tuple(dict.fromkeys(args.tasks))
+    return GoalsConfig(settings=settings, **kw)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="mrrt goals",
+        description="Plan cRRT and mRRT to held-out task-space targets of each task's "
+        "demonstration family; execute and measure the physical foot error.",
+    )
+    add_arguments(p)
+    return p
+
+
+def main(args: argparse.Namespace | Sequence[str] | None = None) -> int:
+    """Run ``mrrt goals``; returns the exit status (2: bad arguments or output folder, before
+    any work; 128 + signal: interrupted, resumable with ``--resume``; 1: some trials failed)."""
+    from ..runner import ResultSet, RunInterrupted
+
+    if not isinstance(args, argparse.Namespace):
+        args = parser().parse_args(None if args is None else list(args))
+    try:
+        cfg = config_from_args(args)
+        out = ResultSet(args.out)
+    except (RobotError, argparse.ArgumentTypeError) as e:
+        print(f"mrrt goals: error: {e}", file=sys.stderr)
+        return 2
+    try:
+        runner = cli_common.runner_config(args, out.records_path, sweep=None)
+    except (RobotError, argparse.ArgumentTypeError) as e:
+        out.abort()
+        print(f"mrrt goals: error: {e}", file=sys.stderr)
+        return 2
+    print(
+        f"goals: tasks {', '.join(cfg.tasks)}; {cfg.trials} trials per target and planner; "
+        f"{args.workers} {args.backend} workers -> {out.out}",
+        file=sys.stderr,
+    )
+    with out:
+        try:
+            res = run(cfg, out, runner)
+        except RunInterrupted as e:
+            print(f"mrrt goals: interrupted; rerun with --resume ({e})", file=sys.stderr)
+            return e.exit_code
+    print((Path(res["out"]) / "report.md").read_text())
+    print(f"done in {res['times']['total'] / 60:.1f} min -> {res['out']}", file=sys.stderr)
+    return 1 if res["n_failed"] else 0
+
+
+__all__ = [
+    "GoalsConfig",
+    "Target",
+    "HOLDOUT",
+    "QUICK_HOLDOUT",
+    "COLUMNS",
+    "family_split",
+    "make_targets",
+    "family_task",
+    "prepare",
+    "build_jobs",
+    "trial_rows",
+    "summarise",
+    "run",
+    "add_arguments",
+    "config_from_args",
+    "main",
+]
