@@ -15,10 +15,12 @@ each successful path is executed as one continuous motion (:func:`robots.sim.exe
 against the target. A target without a goal ("unreachable: best error X mm", or "unstable") is
 not planned: its trials are recorded as unsuccessful with that reason.
 
-Default held-out design (:data:`HOLDOUT`): the smallest and the largest value of each family
-(extrapolation below and above the trained range) and one inside (interpolation), all three held
-out of one training set per task. ``--quick`` keeps the interpolation target and the upper
-extrapolation target, 2 trials and 1000 iterations.
+Default held-out design (:data:`HOLDOUT`), leave one out: four targets per task, each with its
+own manifold trained on the family without it. The smallest and the largest family value are
+extrapolation targets (trained on the rest, whose range then stops one family spacing short of
+the target); two inner values are interpolation targets. ``--together`` holds a task's values
+out of one training set instead. ``--quick``: one interpolation target and the upper
+extrapolation target per task, 2 trials, 1000 iterations.
 
 Outputs (one :class:`robots.runner.ResultSet`): ``trials.csv`` (one row per task x target x
 planner x trial), ``targets.csv`` and ``goals.json`` (the split, the target, the solver's status
@@ -54,9 +56,9 @@ PLANNERS = ("cRRT", "mRRT")
 KINDS = ("interpolation", "extrapolation")
 
 HOLDOUT: dict[str, tuple[float, ...]] = {
-    "step": (0.015, 0.035, 0.05),
-    "kick": (0.0, 0.045, 0.09),
-    "backstep": (0.015, 0.035, 0.05),
+    "step": (0.015, 0.025, 0.04, 0.05),
+    "kick": (0.0, 0.03, 0.06, 0.09),
+    "backstep": (0.015, 0.025, 0.04, 0.05),
 }
 """Held-out parameter values per task (commanded sole offsets [m], members of the family)."""
 
@@ -86,6 +88,8 @@ class GoalsConfig:
         seed: base seed.
         holdout: per task, the held-out parameter values (each a member of the family); tasks
             missing here use :data:`HOLDOUT`.
+        leave_one_out: each held-out value gets its own manifold, trained on every other
+            family member (default); False: a task's held-out values are held out together.
         settings: planner settings, the same for every task and target.
         planners: planner names in the registry.
         execution: the continuous execution's timing settings (fields of
@@ -100,6 +104,7 @@ class GoalsConfig:
     trials: int = 10
     seed: int = 0
     holdout: Mapping[str, tuple[float, ...]] = field(default_factory=lambda: dict(HOLDOUT))
+    leave_one_out: bool = True
     settings: PlannerSettings = field(default_factory=PlannerSettings)
     planners: tuple[str, ...] = PLANNERS
     execution: Mapping[str, Any] = field(default_factory=dict)
@@ -126,6 +131,11 @@ class GoalsConfig:
 
     def held_out(self, task: str) -> tuple[float, ...]:
         return tuple(self.holdout.get(task, HOLDOUT[task]))
+
+    def splits(self, task: str) -> list[tuple[float, ...]]:
+        """The held-out sets of a task, one manifold each."""
+        held = self.held_out(task)
+        return [(v,) for v in held] if self.leave_one_out else [held]
 
     def solver_config(self) -> TaskGoalConfig:
         if self.solver is not None:
@@ -459,39 +469,52 @@ def report_markdown(cfg: GoalsConfig, plan, summary, rows, times: Mapping[str, f
     return "\n".join(lines)
 
 
-def plot(summary: Sequence[Mapping], cfg: GoalsConfig, plan, path) -> None:
-    """goals.png: per task (rows) success rate, executable rate and median physical error
-    (columns) against the target parameter, one line per planner; trained range shaded."""
+def plot(summary: Sequence[Mapping], cfg: GoalsConfig, path, rows: Sequence[Mapping] = ()) -> None:
+    """goals.png: per task (rows of panels) the success rate, the executable rate and the
+    physical error (median line, every executable trial a dot) against the target parameter,
+    one colour per planner; filled markers interpolation, open markers extrapolation; grey
+    lines the family's values. A target without a goal shows rates 0 and no error."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     colours = {"cRRT": "tab:orange", "mRRT": "tab:blue"}
-    fig, axes = plt.subplots(len(cfg.tasks), 3, figsize=(12, 3.0 * len(cfg.tasks)), squeeze=False)
-    ranges = {it["setup"].task: it["targets"][0].train_range for it in plan if it["targets"]}
+    fig, axes = plt.subplots(len(cfg.tasks), 3, figsize=(13, 3.2 * len(cfg.tasks)), squeeze=False)
     for row, task in zip(axes, cfg.tasks, strict=True):
-        for planner in cfg.planners:
+        for k, planner in enumerate(cfg.planners):
             ss = sorted((s for s in summary if (s["task"], s["planner"]) == (task, planner)),
                         key=lambda s: s["value"])  # fmt: skip
-            x = [1e3 * s["value"] for s in ss]
-            c = colours.get(planner)
-            row[0].plot(x, [s["n_success"] / s["n"] for s in ss], "o-", color=c, label=planner)
-            row[1].plot(x, [s["n_executable"] / s["n"] for s in ss], "o-", color=c, label=planner)
-            e = [np.nan if s["median_error_mm"] is None else s["median_error_mm"] for s in ss]
-            row[2].plot(x, e, "o-", color=c, label=planner)
-        for ax, ylabel in zip(row, ("success rate", "executable rate", "median error [mm]"),
+            c = colours.get(planner, f"C{k + 2}")
+            x = np.array([1e3 * s["value"] for s in ss])
+            ys = (
+                [s["n_success"] / s["n"] for s in ss],
+                [s["n_executable"] / s["n"] for s in ss],
+                [np.nan if s["median_error_mm"] is None else s["median_error_mm"] for s in ss],
+            )
+            interp = np.array([s["kind"] == "interpolation" for s in ss], bool)
+            jitter = 0.15 * (k - 0.5)  # planners side by side
+            for ax, y in zip(row, ys, strict=True):
+                y = np.asarray(y, float)
+                ax.plot(x + jitter, y, "-", color=c, label=planner)
+                ax.plot(x[interp] + jitter, y[interp], "o", color=c)
+                ax.plot(x[~interp] + jitter, y[~interp], "o", mfc="white", color=c)
+            pts = [(1e3 * r["value"] + jitter, r["task_error_mm"]) for r in rows
+                   if (r["task"], r["planner"]) == (task, planner) and r["executable"]
+                   and r["task_error_mm"] is not None]  # fmt: skip
+            if pts:
+                px, py = zip(*pts, strict=True)
+                row[2].plot(px, py, ".", color=c, alpha=0.35, ms=4)
+        for ax, ylabel in zip(row, ("success rate", "executable rate", "physical error [mm]"),
                               strict=True):  # fmt: skip
-            if task in ranges:
-                lo, hi = ranges[task]
-                ax.axvspan(1e3 * lo, 1e3 * hi, color="0.9", zorder=0)
-            name = TARGETS[task].parameter
-            ax.set_xlabel(f"{task}: {name} [mm] (shaded: trained range)")
+            for v in load_family(task).parameters:
+                ax.axvline(1e3 * v, color="0.88", lw=0.8, zorder=0)
+            ax.set_xlabel(f"{task}: {TARGETS[task].parameter} [mm]")
             ax.set_ylabel(ylabel)
-            if ylabel != "median error [mm]":
+            if ylabel.endswith("rate"):
                 ax.set_ylim(-0.05, 1.05)
             ax.grid(alpha=0.3)
-        row[0].legend()
+        row[0].legend(title="filled: interp., open: extrap.", fontsize=8, title_fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -502,17 +525,18 @@ def prepare(cfg: GoalsConfig, cache_dir, robot, evaluator) -> list[dict]:
     solver = cfg.solver_config()
     plan = []
     for task in cfg.tasks:
-        train, targets = make_targets(task, cfg.held_out(task), robot)
-        setup = prepare_task(
-            family_task(task),
-            cache_dir,
-            robot=robot,
-            bound_margin=cfg.bound_margin,
-            bound_floor=cfg.bound_floor,
-            trajectories=train,
-        )
-        goals = [_goal_json(g) for g in solve_goals(setup, targets, robot, evaluator, solver)]
-        plan.append({"setup": setup, "train": train, "targets": targets, "goals": goals})
+        for split in cfg.splits(task):
+            train, targets = make_targets(task, split, robot)
+            setup = prepare_task(
+                family_task(task),
+                cache_dir,
+                robot=robot,
+                bound_margin=cfg.bound_margin,
+                bound_floor=cfg.bound_floor,
+                trajectories=train,
+            )
+            goals = [_goal_json(g) for g in solve_goals(setup, targets, robot, evaluator, solver)]
+            plan.append({"setup": setup, "train": train, "targets": targets, "goals": goals})
     return plan
 
 
@@ -560,10 +584,11 @@ def run(cfg: GoalsConfig, out, runner) -> dict:
             "config": {
                 "tasks": list(cfg.tasks), "trials": cfg.trials, "seed": cfg.seed,
                 "holdout": {t: list(cfg.held_out(t)) for t in cfg.tasks},
+                "leave_one_out": cfg.leave_one_out,
                 "settings": cfg.settings.to_json(), "execution": dict(cfg.execution),
                 "solver": asdict(cfg.solver_config()),
             },
-            "tasks": [
+            "splits": [
                 {"task": it["setup"].task, "train": it["train"],
                  "setup": it["setup"].to_json(),
                  "targets": [{**asdict(t), "goal": g} for t, g in
@@ -573,7 +598,7 @@ def run(cfg: GoalsConfig, out, runner) -> dict:
             "summary": summary,
         },
     )  # fmt: skip
-    plot(summary, cfg, plan, out.path("goals.png"))
+    plot(summary, cfg, out.path("goals.png"), rows)
     times = {
         "preparation (training, goals)": t_prep,
         "trials": t_trials,
@@ -587,6 +612,26 @@ def run(cfg: GoalsConfig, out, runner) -> dict:
 
 
 # ------------------------------------------------------------------------------ command line
+
+
+def holdout_arg(text: str) -> tuple[str, tuple[float, ...]]:
+    """``TASK=V1,V2,...``: a task's held-out family values [m] (checked against the family)."""
+    task, sep, values = text.partition("=")
+    if not sep or task not in TASKS:
+        raise argparse.ArgumentTypeError(
+            f"expected TASK=V1,V2,... with TASK in {TASKS}; got {text!r}"
+        )
+    try:
+        vs = tuple(float(v) for v in values.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected numbers after {task}=; got {values!r}"
+        ) from None
+    try:
+        family_split(task, vs)
+    except RobotError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return task, vs
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -605,6 +650,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--max-iterations",
         type=cli_common.positive_int,
         help="iteration budget per planning run (default 3000; --quick 1000)",
+    )
+    p.add_argument(
+        "--holdout",
+        type=holdout_arg,
+        action="append",
+        metavar="TASK=V1,V2,...",
+        help="held-out family values of a task [m], e.g. kick=0.045,0.09 (repeatable; default "
+        + "; ".join(f"{t}={','.join(f'{v:g}' for v in vs)}" for t, vs in HOLDOUT.items())
+        + ")",
+    )
+    p.add_argument(
+        "--together",
+        action="store_true",
+        help="hold a task's values out of one training set (default: leave one out)",
     )
     p.add_argument(
         "--seed", type=cli_common.seed, default=0, help="trial i uses planner seed SEED + i"
@@ -628,6 +687,10 @@ def config_from_args(args: argparse.Namespace) -> GoalsConfig:
         kw["trials"] = args.trials
     if args.tasks:
         kw["tasks"] = tuple(dict.fromkeys(args.tasks))
+    if args.together:
+        kw["leave_one_out"] = False
+    if args.holdout:
+        kw["holdout"] = {**kw.get("holdout", HOLDOUT), **dict(args.holdout)}
     return GoalsConfig(settings=settings, **kw)
 
 
@@ -650,16 +713,12 @@ def main(args: argparse.Namespace | Sequence[str] | None = None) -> int:
         args = parser().parse_args(None if args is None else list(args))
     try:
         cfg = config_from_args(args)
+        cli_common.runner_config(args, Path("records.jsonl"))  # flags checked before any work
         out = ResultSet(args.out)
     except (RobotError, argparse.ArgumentTypeError) as e:
         print(f"mrrt goals: error: {e}", file=sys.stderr)
         return 2
-    try:
-        runner = cli_common.runner_config(args, out.records_path, sweep=None)
-    except (RobotError, argparse.ArgumentTypeError) as e:
-        out.abort()
-        print(f"mrrt goals: error: {e}", file=sys.stderr)
-        return 2
+    runner = cli_common.runner_config(args, out.records_path)
     print(
         f"goals: tasks {', '.join(cfg.tasks)}; {cfg.trials} trials per target and planner; "
         f"{args.workers} {args.backend} workers -> {out.out}",

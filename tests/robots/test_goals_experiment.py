@@ -1,0 +1,191 @@
+"""`mrrt goals`: the held-out split, the targets, a miniature run in-process (CSV columns, an
+unreachable target recorded, same seed same records), and bad arguments exiting 2."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from robots.demonstrations import load_family
+from robots.exceptions import RobotError
+from robots.experiments import goals
+from robots.experiments.trial import swing_position
+from robots.runner import read_records
+
+ISSUE_COLUMNS = [
+    "task", "target", "kind", "planner", "trial", "success", "executable", "task_error_mm",
+    "n_samples", "n_invalid", "planning_time_s",
+]  # fmt: skip
+
+
+def test_family_split_kinds():
+    train, held = goals.family_split("kick", (0.0, 0.045, 0.09))
+    values = load_family("kick").parameters
+    assert [values[i] for i in train] == [0.015, 0.03, 0.06, 0.075]
+    assert [(values[i], k) for i, k in held] == [
+        (0.0, "extrapolation"),
+        (0.045, "interpolation"),
+        (0.09, "extrapolation"),
+    ]
+    with pytest.raises(RobotError, match="not a family value"):
+        goals.family_split("step", (0.033,))
+    with pytest.raises(RobotError, match="at least 2"):
+        goals.family_split("kick", load_family("kick").parameters[1:])
+    with pytest.raises(RobotError, match="repeated"):
+        goals.family_split("step", (0.02, 0.02))
+
+
+def test_targets_are_the_held_out_demonstrations_feet(robot):
+    """A target is the held-out demonstration's last swing-sole position in the stance frame,
+    the same as MuJoCo's for the last sample placed on the stance foot."""
+    demos = load_family("step")
+    train, targets = goals.make_targets("step", (0.035, 0.05), robot)
+    assert 7 not in train and 4 not in train and len(train) == 6
+    for t in targets:
+        want = swing_position(robot, demos.trajectories[t.index][-1], "r")
+        assert np.abs(np.array(t.position) - want).max() < 1e-6, t
+    assert [t.kind for t in targets] == ["interpolation", "extrapolation"]
+    assert targets[1].position[0] > targets[0].position[0] + 0.01  # the longer step lands ahead
+
+
+def test_a_target_without_goal_gives_unsuccessful_rows():
+    cfg = goals.GoalsConfig(tasks=("kick",), trials=2)
+    t = goals.Target("kick", "kick_reach=0.09", "extrapolation", "kick_reach", 0.09, 6,
+                     (0.07, 0.09, 0.03), (0.015, 0.075))  # fmt: skip
+    g = {"status": "unreachable", "message": "unreachable: best error 7.5 mm", "error_mm": 7.5,
+         "off_manifold": 0.0, "q": [0.0] * 10}  # fmt: skip
+    plan = [{"setup": None, "train": [], "targets": [t], "goals": [g]}]
+    assert goals.build_jobs(cfg, [{**plan[0], "setup": _fake_setup()}]) == []
+    rows = goals.trial_rows(cfg, plan, {})
+    assert len(rows) == 4 and not any(r["success"] or r["executable"] for r in rows)
+    assert {r["exec_reason"] for r in rows} == {"no goal: unreachable: best error 7.5 mm"}
+    assert {r["planner"] for r in rows} == {"cRRT", "mRRT"}
+
+
+def _fake_setup():
+    from robots.experiments.trial import TaskSetup
+
+    z = [0.0] * 10
+    return TaskSetup("kick", None, "/nowhere", 0.01, z, z, z, [1.0] * 10)
+
+
+MINI = ["--tasks", "kick", "--holdout", "kick=0.045,0.09", "--trials", "1",
+        "--max-iterations", "150", "--workers", "1"]  # fmt: skip
+
+
+def _records(out):
+    _, records, _ = read_records(out / "records.jsonl")
+    return {r.job_id: r.comparable()["record"] for r in records}
+
+
+@pytest.fixture(scope="module")
+def mini(tmp_path_factory):
+    out = tmp_path_factory.mktemp("goals") / "run"
+    assert goals.main([*MINI, "--out", str(out)]) == 0
+    first = {
+        "records": _records(out),
+        "csv": (out / "trials.csv").read_text(),
+        "goals": json.loads((out / "goals.json").read_text()),
+    }
+    assert goals.main([*MINI, "--out", str(out), "--seed", "0"]) == 0  # again, model cached
+    return out, first
+
+
+def test_mini_run_outputs(mini):
+    out, first = mini
+    for name in ("trials.csv", "targets.csv", "summary.csv", "goals.json", "goals.png",
+                 "report.md", "records.jsonl", "result_set.json"):  # fmt: skip
+        assert (out / name).is_file(), name
+    rows = list(csv.DictReader((out / "trials.csv").open()))
+    assert list(rows[0])[: len(ISSUE_COLUMNS)] == ISSUE_COLUMNS
+    assert len(rows) == 2 * 2  # targets x planners x 1 trial
+    assert {r["kind"] for r in rows} == {"interpolation", "extrapolation"}
+    splits = first["goals"]["splits"]  # leave one out: a manifold per target
+    assert [s["train"] for s in splits] == [[0, 1, 2, 4, 5, 6], [0, 1, 2, 3, 4, 5]]
+    targets = [t for s in splits for t in s["targets"]]
+    status = {t["label"]: t["goal"]["status"] for t in targets}
+    assert status["kick_reach=0.045"] == "ok", targets
+    for r in rows:
+        if r["goal_status"] != "ok":
+            assert r["success"] == "False" and r["exec_reason"].startswith("no goal: ")
+        elif r["success"] == "True":  # every found path was executed, with the target
+            assert r["executable"] in ("True", "False") and r["exec_reason"]
+            assert r["exec_reason"] != "no path" and r["end_support"]
+            if r["executable"] == "True":
+                assert float(r["task_error_mm"]) >= 0
+    n_jobs = sum(t["goal"]["status"] == "ok" for t in targets) * 2
+    assert len(first["records"]) == n_jobs
+    report = (out / "report.md").read_text()
+    assert "kick_reach=0.045" in report and "interpolation" in report
+
+
+def test_same_seed_same_records(mini):
+    """The second run (same seed, fresh records) gives the first run's records, timings aside,
+    and the same CSV but for the planning times."""
+    out, first = mini
+    again = _records(out)
+    assert set(again) == set(first["records"])
+    for k, rec in again.items():
+        _same(rec, first["records"][k], k)
+
+    def untimed(text):
+        rows = list(csv.DictReader(text.splitlines()))
+        return [{k: v for k, v in r.items() if not k.endswith("_time_s")} for r in rows]
+
+    assert untimed((out / "trials.csv").read_text()) == untimed(first["csv"])  # no smoothness
+
+
+def _same(a, b, where):
+    """Equal, floats to 1e-12 relative: LAPACK's least squares (the smoothness metric) can
+    differ in the last bit between two calls in one process."""
+    if isinstance(a, float) and isinstance(b, float):
+        assert math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-300), (where, a, b)
+    elif isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), where
+        for k in a:
+            _same(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _same(x, y, f"{where}[{i}]")
+    else:
+        assert a == b, (where, a, b)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--trials", "0"],
+        ["--tasks", "walk"],
+        ["--seed", "-1"],
+        ["--max-iterations", "x"],
+        ["--holdout", "kick=0.033"],
+        ["--holdout", "kick"],
+        ["--backend", "dask"],
+    ],
+)
+def test_bad_arguments_exit_2(argv, tmp_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        goals.main([*argv, "--out", str(tmp_path / "out")])
+    assert e.value.code == 2
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_output_or_runner_flags_exit_2_before_work(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert goals.main(["--out", str(f)]) == 2
+    assert goals.main(["--address", "auto", "--out", str(tmp_path / "o")]) == 2
+    assert "needs --backend ray" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_quick_run(tmp_path):
+    out = tmp_path / "quick"
+    assert goals.main(["--quick", "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "trials.csv").open()))
+    assert len(rows) == 3 * 2 * 2 * 2  # tasks x targets x planners x trials
+    assert list(rows[0])[: len(ISSUE_COLUMNS)] == ISSUE_COLUMNS
