@@ -49,7 +49,7 @@ from ..demonstrations import TARGETS, Task, load_family
 from ..exceptions import RobotError
 from ..task_goals import TaskGoalConfig, solve_task_goal, swing_pose
 from . import cli_common
-from .trial import PlannerSettings, TaskSetup, TrialWorker, prepare_task
+from .trial import PlannerSettings, TaskSetup, TrialWorker, execution_config, prepare_task
 
 TASKS = ("step", "kick", "backstep")
 PLANNERS = ("cRRT", "mRRT")
@@ -263,6 +263,20 @@ def solve_goals(setup: TaskSetup, targets: Sequence[Target], robot, evaluator, c
     ]
 
 
+def demonstration_reference(robot, t: Target, evaluator, execution=None, every: int = 10) -> dict:
+    """The held-out demonstration itself, executed like a planned path (every ``every``-th
+    sample a vertex) with its own target: the physical error a perfect plan would leave
+    (the servos stop short under load)."""
+    from ..sim import execute
+
+    demo = np.asarray(load_family(t.task).trajectories[t.index])
+    path = np.concatenate([demo[::every], demo[-1:]]) if (len(demo) - 1) % every else demo[::every]
+    tt = TARGETS[t.task]
+    res = execute(robot, path, execution_config(execution), evaluator,
+                  target=t.position, stance=tt.stance_foot, end_support=tt.end_support)  # fmt: skip
+    return {"executable": bool(res.valid), "reason": res.reason, "task_error_mm": res.task_error_mm}
+
+
 def _goal_json(g) -> dict[str, Any]:
     return {
         "status": g.status,
@@ -386,6 +400,14 @@ def summarise(rows: Sequence[Mapping]) -> list[dict]:
     return out
 
 
+def _ref(item, t) -> str:
+    ref = item.get("references", {}).get(t.label)
+    if ref is None:
+        return "–"
+    err = _num(ref["task_error_mm"])
+    return err if ref["executable"] else f"{err} ({ref['reason']})"
+
+
 def _num(v, nd=1) -> str:
     return "–" if v is None else f"{v:.{nd}f}"
 
@@ -411,8 +433,8 @@ def report_markdown(cfg: GoalsConfig, plan, summary, rows, times: Mapping[str, f
         "## Targets and goals",
         "",
         "| task | target | kind | trained range [mm] | target (x, y, z) [mm] | goal solver | "
-        "goal error [mm] | off manifold [rad] |",
-        "|---|---|---|---|---|---|---|---|",
+        "goal error [mm] | off manifold [rad] | demonstration executed: error [mm] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for item in plan:
         for t, g in zip(item["targets"], item["goals"], strict=True):
@@ -420,7 +442,7 @@ def report_markdown(cfg: GoalsConfig, plan, summary, rows, times: Mapping[str, f
             rng = f"{1e3 * t.train_range[0]:g}–{1e3 * t.train_range[1]:g}"
             lines.append(
                 f"| {t.task} | {t.label} | {t.kind} | {rng} | ({pos}) | {g['message']} | "
-                f"{g['error_mm']:.2f} | {g['off_manifold']:.3f} |"
+                f"{g['error_mm']:.2f} | {g['off_manifold']:.3f} | {_ref(item, t)} |"
             )
     lines += [
         "",
@@ -536,7 +558,12 @@ def prepare(cfg: GoalsConfig, cache_dir, robot, evaluator) -> list[dict]:
                 trajectories=train,
             )
             goals = [_goal_json(g) for g in solve_goals(setup, targets, robot, evaluator, solver)]
-            plan.append({"setup": setup, "train": train, "targets": targets, "goals": goals})
+            refs = {
+                t.label: demonstration_reference(robot, t, evaluator, cfg.execution)
+                for t in targets
+            }
+            plan.append({"setup": setup, "train": train, "targets": targets, "goals": goals,
+                         "references": refs})  # fmt: skip
     return plan
 
 
@@ -591,7 +618,8 @@ def run(cfg: GoalsConfig, out, runner) -> dict:
             "splits": [
                 {"task": it["setup"].task, "train": it["train"],
                  "setup": it["setup"].to_json(),
-                 "targets": [{**asdict(t), "goal": g} for t, g in
+                 "targets": [{**asdict(t), "goal": g,
+                              "demonstration": it["references"][t.label]} for t, g in
                              zip(it["targets"], it["goals"], strict=True)]}
                 for it in plan
             ],
@@ -753,3 +781,7 @@ __all__ = [
     "config_from_args",
     "main",
 ]
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -107,6 +107,8 @@ def test_mini_run_outputs(mini):
     targets = [t for s in splits for t in s["targets"]]
     status = {t["label"]: t["goal"]["status"] for t in targets}
     assert status["kick_reach=0.045"] == "ok", targets
+    for t in targets:  # the held-out demonstration itself, executed to its own target
+        assert t["demonstration"]["task_error_mm"] >= 0 and t["demonstration"]["reason"]
     for r in rows:
         if r["goal_status"] != "ok":
             assert r["success"] == "False" and r["exec_reason"].startswith("no goal: ")
@@ -189,3 +191,11 @@ def test_quick_run(tmp_path):
     rows = list(csv.DictReader((out / "trials.csv").open()))
     assert len(rows) == 3 * 2 * 2 * 2  # tasks x targets x planners x trials
     assert list(rows[0])[: len(ISSUE_COLUMNS)] == ISSUE_COLUMNS
+
+
+def test_resume_keeps_the_finished_trials(mini, capsys):
+    """--resume after a complete run runs nothing again and writes the same records."""
+    out, first = mini
+    before = (out / "records.jsonl").read_text()
+    assert goals.main([*MINI, "--out", str(out), "--resume"]) == 0
+    assert (out / "records.jsonl").read_text() == before
