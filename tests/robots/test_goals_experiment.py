@@ -3,7 +3,6 @@ unreachable target recorded, same seed same records), and bad arguments exiting 
 
 import csv
 import json
-import math
 
 import numpy as np
 import pytest
@@ -127,33 +126,13 @@ def test_same_seed_same_records(mini):
     """The second run (same seed, fresh records) gives the first run's records, timings aside,
     and the same CSV but for the planning times."""
     out, first = mini
-    again = _records(out)
-    assert set(again) == set(first["records"])
-    for k, rec in again.items():
-        _same(rec, first["records"][k], k)
+    assert _records(out) == first["records"]
 
     def untimed(text):
         rows = list(csv.DictReader(text.splitlines()))
         return [{k: v for k, v in r.items() if not k.endswith("_time_s")} for r in rows]
 
     assert untimed((out / "trials.csv").read_text()) == untimed(first["csv"])  # no smoothness
-
-
-def _same(a, b, where):
-    """Equal, floats to 1e-12 relative: LAPACK's least squares (the smoothness metric) can
-    differ in the last bit between two calls in one process."""
-    if isinstance(a, float) and isinstance(b, float):
-        assert math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-300), (where, a, b)
-    elif isinstance(a, dict) and isinstance(b, dict):
-        assert a.keys() == b.keys(), where
-        for k in a:
-            _same(a[k], b[k], f"{where}.{k}")
-    elif isinstance(a, list) and isinstance(b, list):
-        assert len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            _same(x, y, f"{where}[{i}]")
-    else:
-        assert a == b, (where, a, b)
 
 
 @pytest.mark.parametrize(
