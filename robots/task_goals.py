@@ -388,7 +388,7 @@ def solve_task_goal(
         status = "unstable"
         message = (
             "unstable: every configuration reaching the target fails the static check ("
-            + (", ".join(sorted({s for s in static if s != "not reached"})))
+            + (", ".join(sorted({static[i] for i in np.flatnonzero(reached)})))
             + ")"
         )
     else:

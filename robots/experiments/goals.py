@@ -63,11 +63,11 @@ HOLDOUT: dict[str, tuple[float, ...]] = {
 """Held-out parameter values per task (commanded sole offsets [m], members of the family)."""
 
 QUICK_HOLDOUT: dict[str, tuple[float, ...]] = {
-    "step": (0.035, 0.05),
-    "kick": (0.045, 0.09),
-    "backstep": (0.035, 0.05),
+    "step": (0.025, 0.05),
+    "kick": (0.03, 0.09),
+    "backstep": (0.04, 0.05),
 }
-"""``--quick``: one interpolation and one (upper) extrapolation target per task."""
+"""``--quick``: one interpolation and the upper extrapolation target per task (default ones)."""
 
 COLUMNS = (
     "task", "target", "kind", "planner", "trial", "success", "executable", "task_error_mm",
