@@ -12,7 +12,7 @@ from .data import (
 )
 from .diagnostics import Diagnostics, diagnose, plot_demonstrations
 from .families import FAMILIES, FamilySpec, generate_family
-from .generate import generate, generate_all
+from .generation import generate, generate_all
 from .task import TARGETS, Task, TaskTarget, as_task
 from .tasks import MOTIONS, TASKS, Keyframe, MotionSpec
 

@@ -18,7 +18,7 @@ from ..khr2hv import load
 from ..sim import RolloutEvaluator
 from .data import DATA_DIR, Demonstrations, read, save
 from .families import FAMILIES, generate_family
-from .generate import generate_all
+from .generation import generate_all
 from .tasks import MOTIONS
 
 

@@ -77,7 +77,7 @@ def test_manifold_tolerance_is_a_config_setting(monkeypatch):
 
 def test_generate_raises_robot_error(monkeypatch, robot):
     """Defect 7: a demonstration whose original fails its check raises a RobotError."""
-    gen = importlib.import_module("robots.demonstrations.generate")  # the package shadows it
+    gen = importlib.import_module("robots.demonstrations.generation")
 
     failing = SimpleNamespace(valid=False, end_support="none", reasons=["fell"])
     monkeypatch.setattr(gen, "play", lambda *a, **k: None)

@@ -76,7 +76,7 @@ def generate(
         "motion": task.name,
         "duration_s": task.duration,
         "keyframes": [keyframe_to_json(k) for k in task.keyframes],
-        "made_by": "python -m robots.demonstrations (robots/demonstrations/generate.py)",
+        "made_by": "python -m robots.demonstrations (robots/demonstrations/generation.py)",
     }
     return Demonstrations(
         task.name,
