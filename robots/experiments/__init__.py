@@ -1,7 +1,7 @@
 """The experiments: the paper's Table 1 (cRRT vs mRRT on the KHR-2HV), the trial core that every
 experiment shares, the planner registry, the model cache, the report and the CLI."""
 
-from .backends import PLANNERS, register
+from .backends import PLANNERS
 from .config import PAPER_TABLE1, ExperimentConfig
 from .report import relative_changes, table_markdown, write
 from .table1 import run
@@ -11,7 +11,6 @@ __all__ = [
     "ExperimentConfig",
     "PAPER_TABLE1",
     "PLANNERS",
-    "register",
     "PlannerSettings",
     "TaskSetup",
     "TrialWorker",

@@ -4,13 +4,16 @@ A backend takes the trial's problem, evaluator, the task's setup
 (:class:`~robots.experiments.trial.TaskSetup`), the planner settings
 (:class:`~robots.experiments.trial.PlannerSettings`), the seed and a model cache
 {checkpoint: model}, and returns the planner's :class:`~planners.PlanResult`.
-:func:`register` adds one; :func:`get` refuses an unknown name (a typo never silently runs
-another planner).
+:func:`get` refuses an unknown name (a typo never silently runs another planner). The
+registry is read-only: trials run in worker processes (or Ray actors) that import this module
+afresh, so a planner added at run time in the parent would silently be missing there; a new
+planner is a function here and an entry in :data:`PLANNERS`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from types import MappingProxyType
 
 import torchmanifold
 from planners import RRT, ManifoldRRT, ManifoldRRTConfig, RRTConfig
@@ -18,20 +21,6 @@ from planners import RRT, ManifoldRRT, ManifoldRRTConfig, RRTConfig
 from ..exceptions import RobotError
 
 Backend = Callable  # (problem, evaluator, setup, settings, seed, models: dict) -> PlanResult
-
-PLANNERS: dict[str, Backend] = {}
-
-
-def register(name: str) -> Callable[[Backend], Backend]:
-    """Decorator: register a backend under ``name`` (an existing name is an error)."""
-
-    def deco(fn: Backend) -> Backend:
-        if name in PLANNERS:
-            raise RobotError(f"planner {name!r} is already registered")
-        PLANNERS[name] = fn
-        return fn
-
-    return deco
 
 
 def get(name: str) -> Backend:
@@ -46,7 +35,6 @@ def get(name: str) -> Backend:
         raise RobotError(f"unknown planner {name!r}; choose among {sorted(PLANNERS)}") from None
 
 
-@register("cRRT")
 def crrt(problem, evaluator, setup, settings, seed: int, models: dict):
     """RRT in configuration space with the settings' norm (``settings.crrt_norm``)."""
     rc = RRTConfig(
@@ -60,7 +48,6 @@ def crrt(problem, evaluator, setup, settings, seed: int, models: dict):
     return RRT(problem, evaluator, rc).solve()
 
 
-@register("mRRT")
 def mrrt(problem, evaluator, setup, settings, seed: int, models: dict):
     """mRRT on the task's learned manifold (each checkpoint is loaded once into ``models``)."""
     if setup.checkpoint not in models:
@@ -78,4 +65,7 @@ def mrrt(problem, evaluator, setup, settings, seed: int, models: dict):
     return ManifoldRRT(problem, evaluator, models[setup.checkpoint], mc).solve()
 
 
-__all__ = ["PLANNERS", "Backend", "register", "get"]
+PLANNERS = MappingProxyType({"cRRT": crrt, "mRRT": mrrt})
+"""The planners of the experiments, by name (read-only)."""
+
+__all__ = ["PLANNERS", "Backend", "get"]

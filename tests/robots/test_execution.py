@@ -167,7 +167,7 @@ def test_filmstrip_and_gif_from_the_physical_motion(robot, evaluator, tmp_path):
     try:
         renderer = robots.Renderer(robot, width=96, height=96)
     except robots.RenderError as e:
-        pytest.skip(str(e))
+        pytest.skip(reason=f"headless rendering is unavailable here: {e}")
     try:
         frames = render_execution(
             robot, r, tmp_path / "s.png", tmp_path / "s.gif", n_frames=3, fps=8, renderer=renderer

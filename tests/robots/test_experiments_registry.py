@@ -9,7 +9,7 @@ import pytest
 
 import robots.experiments as ex
 from robots import RobotError
-from robots.experiments import PLANNERS, ExperimentConfig, backends, register
+from robots.experiments import PLANNERS, ExperimentConfig, backends
 
 
 def test_package_exports_the_function_run_and_no_submodule_is_shadowed():
@@ -49,9 +49,9 @@ def test_the_trial_module_keeps_no_state():
         assert not hasattr(mod, "_WORKER") and not hasattr(mod, "_init_worker")
 
 
-def test_register_refuses_a_duplicate():
-    with pytest.raises(RobotError, match="already registered"):
-        register("cRRT")(lambda *a: None)
+def test_the_registry_is_read_only():
+    with pytest.raises(TypeError):
+        PLANNERS["cRRT"] = lambda *a: None  # a run-time entry would be missing in the workers
 
 
 def test_manifold_tolerance_is_a_config_setting(monkeypatch):
