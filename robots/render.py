@@ -65,7 +65,8 @@ class Renderer:
         m, d = self.robot.model, self._data
         d.qpos[:] = qpos
         mujoco.mj_forward(m, d)
-        target = np.array([qpos[0], qpos[1], 0.15]) if lookat is None else lookat
+        r0 = self.robot.root_qpos
+        target = np.array([qpos[r0], qpos[r0 + 1], 0.15]) if lookat is None else lookat
         self._cam.lookat[:] = target
         self._renderer.update_scene(d, self._cam)
         return self._renderer.render().copy()
@@ -120,17 +121,26 @@ def render_path(
     Returns:
         The rendered frames.
     """
+    frames = _render(robot, renderer, lambda r: r.path_frames(path, stance))
+    _save(frames, filmstrip_png, gif, n_frames)
+    return frames
+
+
+def _render(robot: Robot, renderer: Renderer | None, draw) -> list[np.ndarray]:
+    """``draw(renderer)`` with the given renderer, or with a temporary one that is closed."""
     r = renderer or Renderer(robot)
     try:
-        frames = r.path_frames(path, stance)
+        return draw(r)
     finally:
         if renderer is None:
             r.close()
+
+
+def _save(frames, filmstrip_png, gif, n_frames: int, fps: float = 10.0) -> None:
     if filmstrip_png is not None:
         save_png(filmstrip(frames, n_frames), filmstrip_png)
     if gif is not None:
-        save_gif(frames, gif)
-    return frames
+        save_gif(frames, gif, fps=fps)
 
 
 def render_execution(
@@ -163,15 +173,8 @@ def render_execution(
     idx = list(range(0, len(result.qpos), step))
     if idx[-1] != len(result.qpos) - 1:
         idx.append(len(result.qpos) - 1)
-    look = np.array([result.qpos[0, 0], result.qpos[0, 1], 0.15])
-    r = renderer or Renderer(robot)
-    try:
-        frames = [r.frame(result.qpos[i], lookat=look) for i in idx]
-    finally:
-        if renderer is None:
-            r.close()
-    if filmstrip_png is not None:
-        save_png(filmstrip(frames, n_frames), filmstrip_png)
-    if gif is not None:
-        save_gif(frames, gif, fps=fps)
+    root = robot.root_qpos
+    look = np.array([result.qpos[0, root], result.qpos[0, root + 1], 0.15])
+    frames = _render(robot, renderer, lambda r: [r.frame(result.qpos[i], lookat=look) for i in idx])
+    _save(frames, filmstrip_png, gif, n_frames, fps)
     return frames
