@@ -41,6 +41,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import torch
 
+from planners import Goal
 from torchmanifold import LSML, Projection, ProjectionConfig
 
 from .exceptions import InvalidConfigurationError, RobotError
@@ -425,22 +426,23 @@ def solve_task_goal(
     )
 
 
-class TaskSpaceGoal:
-    """A goal region in task space, for planners that take a goal with ``distance(q)``,
-    ``is_satisfied(q)`` and ``sample(gen)`` (OMPL's GoalRegion): every configuration whose swing
-    sole is within ``tolerance`` of the target.
+class TaskSpaceGoal(Goal):
+    """A goal region in task space (a :class:`planners.Goal`, like OMPL's GoalRegion): every
+    configuration whose swing sole lies within ``tolerance`` of the target.
 
-    ``distance`` is in metres of foot error, not radians; ``sample`` draws one of the goal
-    configurations the solver found and checked (on the manifold, statically stable, in the
-    task's support phase), so a planner that needs a configuration goal gets one.
+    ``distance`` is in metres of foot error, not radians, whatever the planner's space;
+    ``sample`` draws one of the goal configurations the solver found and checked (on the
+    manifold, statically stable, in the task's support phase), so the planner's goal bias grows
+    the tree toward configurations that reach the target.
 
     Args:
         robot: the humanoid.
         target: (3,) swing-sole target in the stance frame [m].
-        samples: (S, 10) goal configurations to sample from [rad].
+        samples: (S, dim) goal configurations to sample from [rad].
         tolerance: foot error under which a configuration satisfies the goal [m].
         stance: the stance foot, "l" or "r".
         kinematics: optional :class:`Kinematics` to reuse.
+        accept: optional extra acceptance ``accept(q: (dim,) ndarray) -> bool``.
     """
 
     def __init__(
@@ -451,6 +453,7 @@ class TaskSpaceGoal:
         tolerance: float = 3e-3,
         stance: str = "r",
         kinematics: Kinematics | None = None,
+        accept=None,
     ) -> None:
         if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
             raise InvalidConfigurationError(
@@ -458,15 +461,14 @@ class TaskSpaceGoal:
             )
         if stance not in ("l", "r"):
             raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
+        super().__init__(tolerance)
         self.kinematics = kinematics or Kinematics(robot)
         self.target = torch.tensor(np.asarray(target, dtype=float), dtype=self.kinematics.dtype)
         if self.target.shape != (3,):
             raise InvalidConfigurationError(f"target must have shape (3,); got {self.target.shape}")
-        self.samples = torch.as_tensor(
-            np.asarray(robot.check(np.atleast_2d(samples), "samples")), dtype=self.kinematics.dtype
-        )
-        self.tolerance = float(tolerance)
+        self.samples = np.asarray(robot.check(np.atleast_2d(samples), "samples"), dtype=float)
         self.stance = stance
+        self._accept = accept
 
     @classmethod
     def from_result(
@@ -490,21 +492,25 @@ class TaskSpaceGoal:
         tol = max(3e-3, result.error) if tolerance is None else tolerance
         return cls(robot, target, samples, tol, stance, kinematics)
 
-    def distance(self, q) -> torch.Tensor:
-        """Foot error |p(q) - target| of (B, 10) or (10,) configurations: (B,) [m]."""
+    def foot_errors(self, q) -> np.ndarray:
+        """Foot errors |p(q) - target| of (B, dim) or (dim,) configurations: (B,) [m]."""
         q = torch.as_tensor(np.asarray(q, dtype=float), dtype=self.kinematics.dtype)
         with torch.no_grad():
-            pos, _ = swing_pose(self.kinematics, q.reshape(-1, 10), self.stance)
-        return (pos - self.target).norm(dim=1)
+            pos, _ = swing_pose(self.kinematics, q.reshape(-1, q.shape[-1]), self.stance)
+        return (pos - self.target).norm(dim=1).numpy()
 
-    def is_satisfied(self, q) -> torch.Tensor:
-        """(B,) bool: foot error at most the tolerance."""
-        return self.distance(q) <= self.tolerance
+    def distance(self, q, space=None) -> float:
+        """Foot error of one (dim,) configuration [m] (the planner's space is not used)."""
+        return float(self.foot_errors(q)[0])
 
-    def sample(self, gen: torch.Generator | None = None) -> torch.Tensor:
-        """One goal configuration, drawn uniformly from the samples: (10,) [rad]."""
-        i = int(torch.randint(len(self.samples), (1,), generator=gen))
-        return self.samples[i].clone()
+    def accept(self, q) -> bool:
+        return True if self._accept is None else bool(self._accept(q))
+
+    def sample(self, rng) -> np.ndarray:
+        """One goal configuration (dim,) [rad], drawn uniformly from the samples with the
+        planner's random stream."""
+        i = min(int(rng.random() * len(self.samples)), len(self.samples) - 1)
+        return self.samples[i].copy()
 
 
 __all__ = [

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import time
@@ -438,9 +439,18 @@ def training_key(data, config: LSMLConfig | None = None, dtype=torch.float64) ->
 
 
 def _source_digest(package: Path | None = None) -> str:
-    """sha256 of torchmanifold's Python sources, subpackages included (relative paths and
-    contents, sorted by path)."""
-    root = package or Path(__file__).parent
+    """sha256 of torchmanifold's Python sources (or of ``package``'s), subpackages included
+    (relative paths and contents, sorted by path)."""
+    return _installed_source_digest() if package is None else _digest_tree(package)
+
+
+@functools.cache
+def _installed_source_digest() -> str:
+    """The installed sources cannot change within a process: hash them once."""
+    return _digest_tree(Path(__file__).parent)
+
+
+def _digest_tree(root: Path) -> str:
     h = hashlib.sha256()
     for f in sorted(root.rglob("*.py")):
         h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")

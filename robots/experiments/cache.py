@@ -32,7 +32,8 @@ log = logging.getLogger(__name__)
 FORMAT = "robots.experiments.cache/1"
 
 
-def _fit_summary(rep) -> dict:
+def fit_summary(rep) -> dict:
+    """The JSON summary of a :class:`torchmanifold.TrainingReport` kept beside a model."""
     return {
         "heldout_error": rep.heldout_error,
         "train_error": rep.train_error,
@@ -97,7 +98,7 @@ def load_or_train(
         reason = got
         log.warning("model cache: %s is %s; retraining", path, reason)
     model, rep = torchmanifold.fit_lsml(trajectories, lsml)
-    training = _fit_summary(rep)
+    training = fit_summary(rep)
     if path.is_symlink():
         path.unlink()  # never write through a link planted in the cache
     extra = {"format": FORMAT, "task": name, "training_key": key, "training": training,

@@ -189,16 +189,6 @@ def _demos_import(args) -> int:
 # ------------------------------------------------------------------------------- fit
 
 
-def _box(trajectories, robot, margin: float, floor: float):
-    """The sampling box of prepare_task: the data's bounding box widened, clipped to limits."""
-    import numpy as np
-
-    allq = np.concatenate([np.asarray(t, dtype=float) for t in trajectories])
-    lo, hi = allq.min(0), allq.max(0)
-    pad = np.maximum(margin * (hi - lo), floor)
-    return np.maximum(lo - pad, robot.planning_lower), np.minimum(hi + pad, robot.planning_upper)
-
-
 def _fit(args) -> int:
     from dataclasses import asdict
 
@@ -208,7 +198,10 @@ def _fit(args) -> int:
     from planners import neighbour_step_size
     from torchmanifold import LSMLConfig, TorchManifoldError
 
+    from ..demonstrations import as_task
     from ..khr2hv import load
+    from .cache import fit_summary
+    from .trial import sampling_box, task_stance
 
     demos = _load_demos(args.demos)
     try:
@@ -234,17 +227,11 @@ def _fit(args) -> int:
     )
     model, rep = torchmanifold.fit_lsml(trajs, lsml, progress=True)
     dx = float(neighbour_step_size(model, trajs))
-    lower, upper = _box(demos.trajectories, robot, args.bound_margin, args.bound_floor)
+    lower, upper = sampling_box(demos.trajectories, robot, args.bound_margin, args.bound_floor)
     source = args.demos
     if Path(source).is_file():
         source = str(Path(source).resolve())
-    training = {
-        "heldout_error": rep.heldout_error,
-        "train_error": rep.train_error,
-        "n_pairs": rep.n_pairs,
-        "n_cross_pairs": rep.n_cross_pairs,
-        "time_s": rep.time_s,
-    }
+    training = fit_summary(rep)
     extra = {
         "format": FIT_FORMAT,
         "task": demos.task,
@@ -255,6 +242,7 @@ def _fit(args) -> int:
         "start": demos.start.tolist(),
         "goal": demos.goal.tolist(),
         "end_support": demos.metadata.get("end_support"),
+        "stance": task_stance(as_task(args.demos)),
         "joint_names": list(demos.joint_names),
         "training": training,
         "lsml": asdict(lsml),
@@ -276,7 +264,8 @@ def _setup_from_model(model_path: Path, demos_source: str | None, robot, args):
     from planners import neighbour_step_size
     from torchmanifold import CheckpointError
 
-    from .trial import TaskSetup
+    from ..demonstrations import as_task
+    from .trial import TaskSetup, sampling_box, task_stance
 
     try:
         meta = torchmanifold.read_metadata(model_path)
@@ -301,6 +290,7 @@ def _setup_from_model(model_path: Path, demos_source: str | None, robot, args):
             upper=extra["upper"],
             end_support=extra.get("end_support"),
             training=extra.get("training", {}),
+            stance=extra.get("stance", "r"),
         )
         return setup, model
     if demos_source is None:
@@ -310,7 +300,7 @@ def _setup_from_model(model_path: Path, demos_source: str | None, robot, args):
         )
     demos = _load_demos(demos_source)
     trajs = [torch.tensor(t, dtype=torch.float64) for t in demos.trajectories]
-    lower, upper = _box(demos.trajectories, robot, 0.5, 0.1)
+    lower, upper = sampling_box(demos.trajectories, robot, 0.5, 0.1)
     setup = TaskSetup(
         task=demos.task,
         source=demos_source,
@@ -321,6 +311,7 @@ def _setup_from_model(model_path: Path, demos_source: str | None, robot, args):
         lower=lower,
         upper=upper,
         end_support=demos.metadata.get("end_support"),
+        stance=task_stance(as_task(demos_source)),
     )
     return setup, model
 
@@ -343,9 +334,10 @@ def _plan(args) -> int:
     import numpy as np
 
     import torchmanifold
+    from torchmanifold.io import atomic_path
 
     from ..task_goals import solve_task_goal
-    from .trial import PlannerSettings, prepare_task, run_trial
+    from .trial import PlannerSettings, prepare_task, run_trial, sampling_box
 
     # every check on the arguments first
     if args.model is None and args.demos is None:
@@ -373,7 +365,7 @@ def _plan(args) -> int:
             setup, model = _setup_from_model(args.model, args.demos, robot, args)
             _check_in_box(args, robot, setup.lower, setup.upper)
         else:
-            _check_in_box(args, robot, *_box(demos.trajectories, robot, 0.5, 0.1))
+            _check_in_box(args, robot, *sampling_box(demos.trajectories, robot, 0.5, 0.1))
             print(f"the manifold of {args.demos}: from the cache in {args.cache}, or trained")
             setup = prepare_task(args.demos, args.cache, robot=robot)
             model = torchmanifold.load(setup.checkpoint)
@@ -442,13 +434,13 @@ def _plan(args) -> int:
     }
     if args.output is not None:
         args.output.parent.mkdir(parents=True, exist_ok=True)
-        args.output.write_text(json.dumps(doc, indent=1))
+        with atomic_path(args.output) as tmp:
+            tmp.write_text(json.dumps(doc, indent=1))
         print(f"-> {args.output}")
     if args.csv is not None:
         import csv
 
-        args.csv.parent.mkdir(parents=True, exist_ok=True)
-        with args.csv.open("w", newline="") as f:
+        with atomic_path(args.csv) as tmp, tmp.open("w", newline="") as f:
             w = csv.writer(f)
             w.writerow(names)
             for row in rec["path"]:

@@ -229,12 +229,7 @@ def prepare_task(
     trajs = [torch.tensor(a) for a in arrays]
     model, training, path = load_or_train(cache_dir, t.name, trajs, lsml)
     dx = neighbour_step_size(model, trajs)
-    allq = np.concatenate(arrays)
-    lo, hi = allq.min(0), allq.max(0)
-    pad = np.maximum(bound_margin * (hi - lo), bound_floor)
-    lower = np.maximum(lo - pad, robot.planning_lower)
-    upper = np.minimum(hi + pad, robot.planning_upper)
-    stance = t.target.stance_foot if t.target is not None else "r"
+    lower, upper = sampling_box(arrays, robot, bound_margin, bound_floor)
     return TaskSetup(
         task=t.name,
         source=_source(task),
@@ -246,9 +241,33 @@ def prepare_task(
         upper=upper,
         end_support=t.end_support,
         training=training,
-        stance=stance,
+        stance=task_stance(t),
         trajectories=None if trajectories is None else tuple(sel),
     )
+
+
+def sampling_box(trajectories, robot, margin: float, floor: float):
+    """The sampling box of a task: the demonstrations' bounding box widened on each side by
+    ``margin`` of its extent (at least ``floor``), clipped to the joint limits.
+
+    Args:
+        trajectories: (T_i, dim) arrays [rad].
+        robot: gives the planning joints' limits.
+        margin: widening per side, as a fraction of the extent.
+        floor: least widening per side [rad].
+
+    Returns:
+        lower, upper: (dim,) arrays [rad].
+    """
+    allq = np.concatenate([np.asarray(t, dtype=np.float64) for t in trajectories])
+    lo, hi = allq.min(0), allq.max(0)
+    pad = np.maximum(margin * (hi - lo), floor)
+    return np.maximum(lo - pad, robot.planning_lower), np.minimum(hi + pad, robot.planning_upper)
+
+
+def task_stance(task) -> str:
+    """The stance foot of a :class:`Task`: its target's, else the right foot."""
+    return task.target.stance_foot if task.target is not None else "r"
 
 
 def swing_position(robot, q, stance: str = "r") -> np.ndarray:
@@ -478,7 +497,7 @@ class TrialWorker(Worker):
 
     def run(self, job: Job) -> dict[str, Any]:
         p = job.params
-        rollout = p.get("rollout") or self.default_rollout
+        rollout = self.default_rollout if p.get("rollout") is None else p["rollout"]
         execution = p.get("execution")
         rec = run_trial(
             TaskSetup.from_json(p["setup"]),

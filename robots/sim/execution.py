@@ -25,6 +25,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -409,7 +410,8 @@ def save_trajectory(trajectory: TimedTrajectory, path) -> tuple[Path, Path]:
     csv_path = Path(path)
     csv_path.parent.mkdir(parents=True, exist_ok=True)
     json_path = csv_path.with_suffix(".json")
-    with csv_path.open("w", newline="") as f:
+    tmp_csv = csv_path.with_name(f".{csv_path.name}.tmp")
+    with tmp_csv.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["time", "segment", *trajectory.joint_names])
         for t, s, row in zip(trajectory.time, trajectory.segment, trajectory.targets, strict=True):
@@ -425,7 +427,11 @@ def save_trajectory(trajectory: TimedTrajectory, path) -> tuple[Path, Path]:
         "vertex_times": trajectory.vertex_times.tolist(),
         "n_rows": len(trajectory.time),
     }
-    json_path.write_text(json.dumps(meta, indent=1))
+    tmp_json = json_path.with_name(f".{json_path.name}.tmp")
+    tmp_json.write_text(json.dumps(meta, indent=1))
+    # each file appears whole; the sidecar's n_rows makes a CSV from another save detectable
+    os.replace(tmp_csv, csv_path)
+    os.replace(tmp_json, json_path)
     return csv_path, json_path
 
 

@@ -78,8 +78,25 @@ SIDES = (Support.LEFT, Support.RIGHT)
 class BySide(dict):
     """A dict keyed by :data:`SIDES` that also answers to "l"/"r" and "left"/"right"."""
 
+    def __init__(self, items=()):
+        super().__init__()
+        for k, v in dict(items).items():
+            self[k] = v
+
     def __getitem__(self, key):
         return super().__getitem__(Support.side(key))
+
+    def __setitem__(self, key, value):
+        super().__setitem__(Support.side(key), value)
+
+    def __contains__(self, key):
+        try:
+            return super().__contains__(Support.side(key))
+        except (InvalidConfigurationError, TypeError):
+            return False
+
+    def get(self, key, default=None):
+        return self[key] if key in self else default
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ import torch
 
 import robots
 import torchmanifold
+from planners import RRT, FreeEvaluator, Goal, PlanningProblem, RandomStream, RRTConfig
 from robots import demonstrations
 from robots.sim.execution import relative_swing
 from robots.task_goals import (
@@ -149,16 +150,37 @@ def test_task_space_goal_region(robot, evaluator, kin, kick):
         robot, model, target, end_support="right", evaluator=evaluator, kinematics=kin
     )
     goal = TaskSpaceGoal.from_result(robot, r, target, kinematics=kin)
-    assert goal.is_satisfied(r.q).item() and goal.distance(r.q).item() == pytest.approx(r.error)
-    assert not goal.is_satisfied(demos.start).item()  # standing: the foot is 3 cm lower
-    gen = torch.Generator().manual_seed(0)
-    drawn = torch.stack([goal.sample(gen) for _ in range(5)])
-    assert goal.is_satisfied(drawn).all()
-    again = torch.stack([goal.sample(torch.Generator().manual_seed(0)) for _ in range(1)])
-    torch.testing.assert_close(again[0], drawn[0])
+    assert isinstance(goal, Goal)
+    assert goal.is_satisfied(r.q, None) and goal.distance(r.q) == pytest.approx(r.error)
+    assert not goal.is_satisfied(demos.start, None)  # standing: the foot is 3 cm lower
+    drawn = np.stack([goal.sample(RandomStream(0)) for _ in range(3)])
+    assert (goal.foot_errors(drawn) <= goal.tolerance).all()
+    stream = RandomStream(1)
+    several = np.stack([goal.sample(stream) for _ in range(5)])
+    assert all(goal.is_satisfied(q, None) for q in several)
+    np.testing.assert_array_equal(drawn[0], goal.sample(RandomStream(0)))
     off = solve_task_goal(robot, model, target + [0.05, 0, 0], evaluator=evaluator, kinematics=kin)
     with pytest.raises(UnreachableGoalError):
         TaskSpaceGoal.from_result(robot, off, target + [0.05, 0, 0], kinematics=kin)
+
+
+def test_a_planner_reaches_a_task_space_goal(robot, kin, kick, evaluator):
+    """cRRT plans to the goal region itself: its goal bias samples the solved configurations,
+    and the path ends with the swing foot within the tolerance of the target."""
+    demos, model = kick
+    target = _foot(kin, demos.goal)
+    r = solve_task_goal(
+        robot, model, target, end_support="right", evaluator=evaluator, kinematics=kin
+    )
+    goal = TaskSpaceGoal.from_result(robot, r, target, kinematics=kin)
+    t = lambda v: torch.as_tensor(np.asarray(v, dtype=float))  # noqa: E731
+    allq = np.concatenate(demos.trajectories)
+    problem = PlanningProblem(t(demos.start), goal, t(allq.min(0) - 0.1), t(allq.max(0) + 0.1))
+    res = RRT(
+        problem, FreeEvaluator(), RRTConfig(step_size=0.1, seed=0, max_iterations=2000)
+    ).solve()
+    assert res.success
+    assert goal.foot_errors(res.path[-1].numpy())[0] <= goal.tolerance
 
 
 def test_goal_off_the_planners_manifold_is_refused(robot, kin, kick):
