@@ -5,9 +5,9 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from . import kernels
 from ._validation import as_points, positive_int
 from .exceptions import DimensionError
-from .linalg import orthonormalize
 
 
 class LSML(nn.Module):
@@ -87,30 +87,19 @@ class LSML(nn.Module):
 
     # -- internal, unchecked paths used in hot loops ------------------------------------------
     def _features_normalised(self, xn: torch.Tensor) -> torch.Tensor:
-        """(B, D) normalised points -> (B, F) features."""
-        # |x|^2 - 2 x.c + |c|^2: a third of cdist's cost on the small batches planners use. Its
-        # cancellation error, about finfo(dtype).eps * (|x|^2 + |c|^2) in normalised units, is far
-        # below the width: sigma^2 = width_scale * (squared nearest-centre distance), in units of
-        # the squared median neighbour distance, is tens in trained models (30-62 in the shipped
-        # ones), not ~1.
-        c = self.centres
-        d2 = torch.addmm(c.square().sum(1), xn, c.T, alpha=-2.0)  # (B, K)
-        d2 = (d2 + xn.square().sum(1, keepdim=True)).clamp_min(0)
-        phi = torch.exp(d2 / (-2 * self.sigma2))
-        if self.constant_feature:
-            phi = torch.cat([phi, torch.ones_like(phi[:, :1])], dim=1)
-        return phi
+        """(B, D) normalised points -> (B, F) features (:func:`kernels.rbf_features`)."""
+        return kernels.rbf_features(xn, self.centres, self.sigma2, self.constant_feature)
 
     def _tangents(self, x: torch.Tensor, theta: torch.Tensor | None = None) -> torch.Tensor:
         """(B, D) original-unit points -> (B, D, d) H in original units, unchecked."""
         th = self.theta if theta is None else theta
-        phi = self._features_normalised((x - self.offset) / self.scale)
-        dim, d, f = th.shape
-        return (phi @ (self.scale * th.reshape(dim * d, f)).T).reshape(len(x), dim, d)
+        return kernels.tangents(
+            x, th, self.centres, self.sigma2, self.offset, self.scale, self.constant_feature
+        )
 
     def _basis(self, x: torch.Tensor) -> torch.Tensor:
         """(B, D) -> (B, D, d) orthonormal tangent basis, unchecked."""
-        return orthonormalize(self._tangents(x))
+        return kernels.tangent_basis(self._tangents(x))
 
     # -- public API -----------------------------------------------------------------------------
     def _check(self, x) -> torch.Tensor:
@@ -151,7 +140,7 @@ class LSML(nn.Module):
         Returns:
             (B, D, d) orthonormal bases.
         """
-        return orthonormalize(self.forward(x))
+        return kernels.tangent_basis(self.forward(x))
 
     def nearest_anchor(self, x: torch.Tensor, chunk: int = 4096) -> torch.Tensor:
         """Index of the nearest training point of each row of x: (B, D) -> (B,) long."""
