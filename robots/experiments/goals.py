@@ -302,14 +302,14 @@ def build_jobs(cfg: GoalsConfig, plan: Sequence[dict]):
     jobs = []
     settings = cfg.settings.to_json()
     for item in plan:
-        setup = replace(item["setup"], training={})  # a training summary has timings, cache flags
+        setup = item["setup"].job_json()
         for t, g in zip(item["targets"], item["goals"], strict=True):
             if g["status"] != "ok":
                 continue
             for planner in cfg.planners:
                 for trial in range(cfg.trials):
                     params = {
-                        "setup": setup.to_json(),
+                        "setup": setup,
                         "planner": planner,
                         "seed": cfg.seed + trial,
                         "settings": settings,

@@ -396,24 +396,6 @@ def split_point(point: Mapping[str, Any]) -> tuple[dict, int | None, dict]:
     return planner, n_demos, rollout
 
 
-VOLATILE_TRAINING = ("time_s", "cached", "retrained")
-
-
-def stable_setup_json(setup) -> dict[str, Any]:
-    """A ``TaskSetup``'s JSON without what differs between a fresh training and a cache hit
-    (timings, the ``cached`` and ``retrained`` flags), so that job params, and so resumes, do
-    not depend on it."""
-    data = setup.to_json()
-    training = data.get("training")
-    if isinstance(training, Mapping):
-        data["training"] = {
-            k: v
-            for k, v in training.items()
-            if k not in VOLATILE_TRAINING and not k.endswith("_time_s")
-        }
-    return data
-
-
 def build_jobs(spec: SweepSpec, task_names: Sequence[str], setups: Mapping[tuple, Any]):
     """The sweep's jobs, task x point x planner x trial, and a :class:`JobInfo` per job id.
 
@@ -431,7 +413,7 @@ def build_jobs(spec: SweepSpec, task_names: Sequence[str], setups: Mapping[tuple
         for pi, point in enumerate(points):
             planner_point, n_demos, rollout = split_point(point)
             settings = _asdict(PlannerSettings(**planner_point))
-            setup = stable_setup_json(setups[ti, n_demos])
+            setup = setups[ti, n_demos].job_json()
             label = spec.grid.label(point)
             for planner in spec.planners:
                 for trial in range(spec.trials):

@@ -34,7 +34,7 @@ def make_jobs(cfg: ExperimentConfig, setups: dict[str, TaskSetup]) -> list[Job]:
     execution = None if cfg.execution is None else asdict(cfg.execution)
     jobs = []
     for name, setup in setups.items():
-        sj = dict(setup.to_json(), training={})
+        sj = setup.job_json()
         for trial in range(cfg.trials):
             for planner in cfg.planners:
                 params = {

@@ -160,6 +160,18 @@ class TaskSetup:
             d["trajectories"] = list(d["trajectories"])
         return d
 
+    def job_json(self) -> dict[str, Any]:
+        """:meth:`to_json` without what differs between a fresh training and a cache hit (the
+        training summary's timings and its ``cached``/``retrained`` flags): the setup of a
+        job's params, so that job params, and so resumes, never depend on the cache."""
+        d = self.to_json()
+        d["training"] = {
+            k: v
+            for k, v in dict(d.get("training") or {}).items()
+            if k not in ("time_s", "cached", "retrained") and not k.endswith("_time_s")
+        }
+        return d
+
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> TaskSetup:
         known = {f.name for f in fields(cls)}

@@ -169,6 +169,22 @@ def _set_parent_death_signal(parent_pid: int) -> None:
         os._exit(1)
 
 
+def _pickled(factory, context, backend: str) -> tuple[bytes, bytes]:
+    """The worker factory and context as bytes for our own worker processes or actors.
+
+    Pickled here, not by multiprocessing or Ray, so that an unpicklable worker is a clear error
+    before any process starts, and unpickling runs inside the worker's reported set-up. The
+    bytes only ever travel from this process to the workers it starts; no file is unpickled.
+    """
+    try:
+        return pickle.dumps(factory), pickle.dumps(context)
+    except Exception as e:  # pickling raises PicklingError, TypeError, AttributeError, ...
+        raise RunnerError(
+            f"the worker factory and context must be picklable for {backend}: {e} "
+            "(define the worker class at module level of an importable module)"
+        ) from None
+
+
 def _pool_worker_main(conn, factory_bytes: bytes, context_bytes: bytes, parent_pid: int) -> None:
     """A pool worker: set up once, then run jobs received on ``conn`` until ``None`` or EOF."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group; the parent decides
@@ -215,14 +231,7 @@ class LocalPoolBackend(Backend):
         self._slots: list[_Slot] = []
 
     def start(self, factory, context):
-        try:
-            self._factory = pickle.dumps(factory)
-            self._context = pickle.dumps(context)
-        except Exception as e:
-            raise RunnerError(
-                f"the worker factory and context must be picklable for the local pool: {e} "
-                "(define the worker class at module level of an importable module)"
-            ) from None
+        self._factory, self._context = _pickled(factory, context, "the local pool")
         self._slots = [self._spawn() for _ in range(self.workers)]
 
     def _spawn(self) -> _Slot:
@@ -393,13 +402,7 @@ class RayBackend(Backend):
                 kwargs["address"] = self.address
             ray.init(**kwargs)
             self._owns_session = True
-        try:
-            self._factory = pickle.dumps(factory)
-            self._context = pickle.dumps(context)
-        except Exception as e:
-            raise RunnerError(
-                f"the worker factory and context must be picklable for Ray: {e}"
-            ) from None
+        self._factory, self._context = _pickled(factory, context, "Ray")
         cpus = ray.cluster_resources().get("CPU", 0)
         if cpus < self.workers:
             warnings.warn(
