@@ -15,13 +15,13 @@ DATA = Path(__file__).parents[1] / "data"
 # ManifoldRRTConfig's defaults: the settings the planner queries were recorded with
 PROJ, SNAKE = ProjectionConfig(max_step=0.25), SnakeConfig(rtol=1e-4)
 ATOL = 1e-9  # relative to the points' size (kick configurations have norms of 1-2)
-# Snakes far from the tree relax for up to 100 iterations, and their interior points amplify
-# rounding differences (Householder QR against Gram-Schmidt, BLAS summation order) by about
-# 1.15x per iteration in this model's curved regions; the end that becomes the tree's next
-# vertex (the walk point, one step from the node) stays within ATOL; lengths and whole
-# paths are held to PATH_ATOL.
-PATH_ATOL = 1e-7
-
+# A few recorded queries are ill-conditioned: a chord point's projection bounces through some
+# 30 step halvings before it converges, and that amplifies the reference's own rounding noise
+# (the RBF features' ~1e-14) to 1e-8. There the torch path disagrees with itself by as much
+# when the query moves by one ulp, so no float64 implementation that is not bit-identical
+# can agree with it to ATOL. Such queries are held to NOISE times that own spread, and may be
+# at most 1 % of the record.
+NOISE = 4.0
 needs_numba = pytest.mark.skipif(not CompiledManifold.available(), reason="numba not installed")
 
 
@@ -60,34 +60,53 @@ def test_recorded_projections_agree(kick, compiled):
     assert bool((~qs["project_converged"]).any()), "the record covers failed projections"
 
 
+def _own_spread(reference, x: np.ndarray) -> float:
+    """Rounding noise of the torch reference at one query: the largest change of its answer
+    (a flat array) when x (D,) moves by one or two ulps, up or down."""
+    base = reference(x)
+    moved = []
+    for direction in (np.inf, -np.inf):
+        y = x
+        for _ in range(2):
+            y = np.nextafter(y, direction)
+            moved.append(_maxdiff(reference(y), base))
+    return max(moved)
+
+
 @needs_numba
 def test_recorded_nearest_and_walk_agree(kick, compiled):
-    """Every recorded GEODESIC_D query picks the same vertex; the STEP point (the tree's next
-    vertex) agrees within ATOL on at least 99 % of queries and within 10 ATOL on all."""
+    """Every recorded GEODESIC_D query picks the same vertex, and the winning path, its
+    length and the STEP point (the tree's next vertex) agree within ATOL, or within NOISE
+    times the reference's own one-ulp spread on the rare queries where that exceeds ATOL."""
     model, qs = kick
     snake = Snake(model, SNAKE, PROJ)
     dx = float(qs["dx"])
     n = len(qs["nearest_query"])
     assert n >= 300
-    length, paths, steps = np.zeros(n), np.zeros(n), np.zeros(n)
+    ill = []
     for k in range(n):
         q = qs["nearest_query"][k]
         off, m = int(qs["nearest_offset"][k]), int(qs["nearest_m"][k])
-        nodes = qs["nodes"][off : off + m]
-        ref = snake.nearest(torch.from_numpy(q)[None], torch.from_numpy(nodes))
-        i, dist, path = compiled.nearest(q, nodes)
-        assert i == int(ref.index[0]) == int(qs["nearest_index"][k]), f"query {k}: vertex differs"
-        length[k] = abs(dist - float(ref.distance[0]))
-        paths[k] = _maxdiff(path, ref.paths[0])
+        nodes = torch.from_numpy(qs["nodes"][off : off + m])
+
+        def reference(x, nodes=nodes):
+            ref = snake.nearest(torch.from_numpy(x)[None], nodes)
+            step = walk(ref.paths, dx).points[0]
+            return np.concatenate([step, ref.paths[0].ravel(), ref.distance]), int(ref.index[0])
+
+        ref, index = reference(q)
+        i, dist, path = compiled.nearest(q, nodes.numpy())
+        assert i == index == int(qs["nearest_index"][k]), f"query {k}: vertex differs"
         step = compiled.walk(path, dx)
-        steps[k] = _maxdiff(step, walk(ref.paths, dx).points[0])
-        assert _maxdiff(step, qs["walk_point"][k]) <= 10 * ATOL, f"query {k}: step vs record"
-    msg = (
-        f"max differences: length {length.max():.3g}, path {paths.max():.3g}, "
-        f"step {steps.max():.3g}; steps over {ATOL:g}: {int((steps > ATOL).sum())}/{n}"
-    )
-    assert float((steps <= ATOL).mean()) >= 0.99 and steps.max() <= 10 * ATOL, msg
-    assert length.max() <= PATH_ATOL and paths.max() <= PATH_ATOL, msg
+        diff = max(
+            _maxdiff(np.concatenate([step, path.ravel(), [dist]]), ref),
+            _maxdiff(step, qs["walk_point"][k]),  # the recorded next vertex
+        )
+        if diff > ATOL:
+            spread = _own_spread(lambda x: reference(x)[0], q)
+            ill.append(f"query {k}: {diff:.3g} (torch's own spread {spread:.3g})")
+            assert diff <= NOISE * spread, ill[-1]
+    assert len(ill) <= 0.01 * n, f"{len(ill)}/{n} queries over {ATOL:g}: {ill}"
 
 
 @needs_numba
@@ -100,7 +119,7 @@ def test_goal_snakes_agree(kick, compiled):
     for k in range(0, len(a), 15):
         path, length = compiled.snake(a[k], b[k])
         assert abs(length - float(ref.lengths[k])) <= ATOL
-        assert _maxdiff(path, ref.paths[k]) <= PATH_ATOL
+        assert _maxdiff(path, ref.paths[k]) <= ATOL
 
 
 @needs_numba

@@ -106,8 +106,8 @@ def test_orthonormalize_is_the_same_basis_for_small_and_large_batches():
     from torchmanifold import orthonormalize
 
     h = torch.randn(600, 10, 2)
-    large = orthonormalize(h)  # Gram-Schmidt path
-    small = torch.cat([orthonormalize(h[i : i + 100]) for i in range(0, 600, 100)])  # QR path
+    large = orthonormalize(h)  # above 512 matrices (once a different algorithm)
+    small = torch.cat([orthonormalize(h[i : i + 100]) for i in range(0, 600, 100)])
     torch.testing.assert_close(small, large, atol=1e-12, rtol=0)
     eye = torch.eye(2).expand(600, 2, 2)
     torch.testing.assert_close(large.transpose(1, 2) @ large, eye, atol=1e-12, rtol=0)

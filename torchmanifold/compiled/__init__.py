@@ -4,9 +4,11 @@ mRRT asks one question at a time (project one sample, find the nearest of the tr
 step along one snake); on batches of 1-16 points the torch path spends its time dispatching
 small operations. :class:`CompiledManifold` answers the same questions with per-point compiled
 loops that do the arithmetic of :mod:`torchmanifold.kernels` in the same order, in strict
-IEEE float64 (no fastmath), so its answers equal the torch path's to rounding (the tests hold
-recorded planning queries to the same vertex and points within 1e-9). The torch path stays the
-reference and serves batches and GPUs.
+IEEE float64 (no fastmath), so its answers equal the torch path's to rounding. The tests hold
+recorded planning queries to the same vertex, and to points within 1e-9 wherever the torch path
+itself is determined that well, which is all but the rare queries whose chord projections
+amplify rounding (there the reference moves more under a one-ulp change of the query). The torch
+path stays the reference and serves batches and GPUs.
 
 Numba is optional: without it :meth:`CompiledManifold.available` is False and construction
 raises :class:`~torchmanifold.TorchManifoldError`. Compiled code is cached on disk
