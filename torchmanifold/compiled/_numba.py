@@ -9,6 +9,11 @@ Model arrays, passed to every kernel:
     w: (F, D d) ``scale * theta`` reshaped and transposed; centres: (D, K), transposed; csq: (K,)
     squared centre norms;
     offset: (D,); scale, sigma2: floats; const: 1 with the constant feature; d: manifold dim.
+
+The public kernels allocate their scratch arrays once per call and hand them to the ``_into``
+kernels, which write their results into arrays they are given: a snake evaluates the basis a
+thousand times, and allocating its five small arrays each time cost a fifth of the run. The
+arithmetic, and so every result, is the same either way.
 """
 
 from __future__ import annotations
@@ -23,25 +28,31 @@ _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 
 
 @njit(**_JIT)
-def basis(x, w, centres, csq, offset, scale, sigma2, const, d, eps):
-    """Orthonormal tangent basis (D, d) at one point x (D,): Gram-Schmidt of H(x).
+def basis_workspace(dim, d, k, f):
+    """Scratch arrays of one basis evaluation: xn (D,), dot (K,), phi (F,), hf (D d,), q (D, d)."""
+    return np.empty(dim), np.empty(k), np.empty(f), np.empty(dim * d), np.empty((dim, d))
+
+
+@njit(**_JIT)
+def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, ws):
+    """Orthonormal tangent basis at one point x (D,): Gram-Schmidt of H(x), written to ws[4]
+    (D, d) and returned; ws from :func:`basis_workspace`.
 
     ``w`` is (F, D d) and ``centres`` (D, K), both transposed, so that the inner loops run over
     independent outputs and vectorise; every sum still runs in index order, in strict float.
     """
+    xn, dot, phi, hf, q = ws
     dim = x.shape[0]
     k = centres.shape[1]
     f = w.shape[0]
-    xn = np.empty(dim)
     xsq = 0.0
     for j in range(dim):
         xn[j] = (x[j] - offset[j]) / scale
         xsq += xn[j] * xn[j]
-    dot = np.zeros(k)
+    dot[:] = 0.0
     for j in range(dim):
         for i in range(k):
             dot[i] += xn[j] * centres[j, i]
-    phi = np.empty(f)
     den = -2.0 * sigma2
     for i in range(k):
         d2 = (csq[i] + -2.0 * dot[i]) + xsq
@@ -50,24 +61,22 @@ def basis(x, w, centres, csq, offset, scale, sigma2, const, d, eps):
         phi[i] = math.exp(d2 / den)
     if const:
         phi[k] = 1.0
-    hf = np.zeros(dim * d)
+    hf[:] = 0.0
     for i in range(f):
         for row in range(dim * d):
             hf[row] += phi[i] * w[i, row]
-    h = hf.reshape((dim, d))
-    q = np.zeros((dim, d))
     for c in range(d):
         hn = 0.0
         for r in range(dim):
-            q[r, c] = h[r, c]
-            hn += h[r, c] * h[r, c]
+            q[r, c] = hf[r * d + c]
+            hn += q[r, c] * q[r, c]
         hn = math.sqrt(hn)
         for p in range(c):
-            dot = 0.0
+            proj = 0.0
             for r in range(dim):
-                dot += q[r, p] * q[r, c]
+                proj += q[r, p] * q[r, c]
             for r in range(dim):
-                q[r, c] -= dot * q[r, p]
+                q[r, c] -= proj * q[r, p]
         nv = 0.0
         for r in range(dim):
             nv += q[r, c] * q[r, c]
@@ -79,6 +88,13 @@ def basis(x, w, centres, csq, offset, scale, sigma2, const, d, eps):
             for r in range(dim):
                 q[r, c] = 0.0
     return q
+
+
+@njit(**_JIT)
+def basis(x, w, centres, csq, offset, scale, sigma2, const, d, eps):
+    """Orthonormal tangent basis (D, d) at one point x (D,), in a new array."""
+    ws = basis_workspace(x.shape[0], d, centres.shape[1], w.shape[0])
+    return _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, ws).copy()
 
 
 @njit(**_JIT)
@@ -106,31 +122,36 @@ def _norm(v):
 
 
 @njit(**_JIT)
-def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg):
-    """Projection of x (D,) from start (D,); pcfg = (step_size, cap, atol, rtol, max_iter).
+def project_workspace(dim, d, k, f):
+    """Scratch arrays of one projection: the basis's, then diff (D,), coef (d,), step (D,)."""
+    return basis_workspace(dim, d, k, f), (np.empty(dim), np.empty(d), np.empty(dim))
+
+
+@njit(**_JIT)
+def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, pws):
+    """Projection of x (D,) from start (D,) into cur (D,); pcfg = (step_size, cap, atol, rtol,
+    max_iter); pws from :func:`project_workspace`.
 
     Returns:
-        point (D,), converged, iterations.
+        converged, iterations.
     """
     step_size, cap, atol, rtol = pcfg[0], pcfg[1], pcfg[2], pcfg[3]
     max_iter = int(pcfg[4])
+    ws, (diff, coef, step) = pws
     dim = x.shape[0]
-    cur = start.copy()
-    diff = np.empty(dim)
-    coef = np.empty(d)
-    step = np.empty(dim)
+    cur[:] = start
     residual = np.inf
     alpha = step_size
     iters = 0
     for _ in range(max_iter + 1):
-        q = basis(cur, w, centres, csq, offset, scale, sigma2, const, d, eps)
+        q = _basis_into(cur, w, centres, csq, offset, scale, sigma2, const, d, eps, ws)
         for j in range(dim):
             diff[j] = x[j] - cur[j]
         for c in range(d):
-            s = 0.0
+            acc = 0.0
             for j in range(dim):
-                s += q[j, c] * diff[j]
-            coef[c] = s
+                acc += q[j, c] * diff[j]
+            coef[c] = acc
         res = _norm(coef)
         if res > residual:
             alpha = 0.5 * alpha
@@ -140,10 +161,10 @@ def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcf
         if not (res > atol + rtol * _norm(diff) and iters < max_iter):
             break
         for j in range(dim):
-            s = 0.0
+            acc = 0.0
             for c in range(d):
-                s += q[j, c] * coef[c]
-            step[j] = alpha * s
+                acc += q[j, c] * coef[c]
+            step[j] = alpha * acc
         fac = cap / max(_norm(step), cap)
         for j in range(dim):
             cur[j] = cur[j] + step[j] * fac
@@ -151,7 +172,22 @@ def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcf
     for j in range(dim):
         diff[j] = x[j] - cur[j]
     converged = residual <= atol + rtol * _norm(diff)
-    return cur, converged, iters
+    return converged, iters
+
+
+@njit(**_JIT)
+def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg):
+    """Projection of x (D,) from start (D,); pcfg = (step_size, cap, atol, rtol, max_iter).
+
+    Returns:
+        point (D,), converged, iterations.
+    """
+    pws = project_workspace(x.shape[0], d, centres.shape[1], w.shape[0])
+    cur = np.empty(x.shape[0])
+    ok, iters = _project_into(
+        x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, pws
+    )
+    return cur, ok, iters
 
 
 @njit(**_JIT)
@@ -167,23 +203,33 @@ def _polyline(path):
 
 
 @njit(**_JIT)
-def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, scfg):
-    """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,);
-    scfg = (step_size, cap, rtol, n_iter).
+def snake_workspace(t_pts, dim, d, k, f):
+    """Scratch arrays of one snake: the projection's, then p (D,) and g (T, D)."""
+    return project_workspace(dim, d, k, f), (np.empty(dim), np.empty((t_pts, dim)))
+
+
+@njit(**_JIT)
+def _snake_into(
+    a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, scfg, path, sws
+):
+    """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,),
+    written to path (T, D); scfg = (step_size, cap, rtol, n_iter); sws from
+    :func:`snake_workspace`.
 
     Returns:
-        path (T, D), length, iterations.
+        length, iterations.
     """
+    pws, (p, g) = sws
+    ws, (_, coef, step) = pws
     t_pts = s.shape[0]
     dim = a.shape[0]
-    path = np.empty((t_pts, dim))
     for t in range(t_pts):
         for j in range(dim):
             path[t, j] = a[j] + s[t] * (b[j] - a[j])
     if t_pts <= 2:
-        return path, _polyline(path), 0
+        return _polyline(path), 0
     for t in range(1, t_pts - 1):
-        p = path[t].copy()
+        p[:] = path[t]
         end = a if s[t] <= 0.5 else b
         anc = anchors[nearest_row(p, anchors)]
         de = 0.0
@@ -192,21 +238,19 @@ def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, ep
             de += (p[j] - end[j]) ** 2
             da += (p[j] - anc[j]) ** 2
         start = end if math.sqrt(de) <= math.sqrt(da) else anc
-        pt, _, _ = project(p, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg)
-        path[t] = pt
+        _project_into(
+            p, start, path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, pws
+        )
     step_size, cap, rtol = scfg[0], scfg[1], scfg[2]
     n_iter = int(scfg[3])
     length = _polyline(path)
     iters = 0
-    g = np.empty((t_pts, dim))
-    coef = np.empty(d)
-    step = np.empty(dim)
     for _ in range(n_iter):
         for t in range(1, t_pts - 1):
             for j in range(dim):
                 g[t, j] = 2.0 * path[t, j] - path[t - 1, j] - path[t + 1, j]
         for t in range(1, t_pts - 1):
-            q = basis(path[t], w, centres, csq, offset, scale, sigma2, const, d, eps)
+            q = _basis_into(path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, ws)
             for c in range(d):
                 acc = 0.0
                 for j in range(dim):
@@ -226,6 +270,39 @@ def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, ep
         iters += 1
         if change < rtol:
             break
+    return length, iters
+
+
+@njit(**_JIT)
+def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, scfg):
+    """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,);
+    scfg = (step_size, cap, rtol, n_iter).
+
+    Returns:
+        path (T, D), length, iterations.
+    """
+    dim = a.shape[0]
+    sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0])
+    path = np.empty((s.shape[0], dim))
+    length, iters = _snake_into(
+        a,
+        b,
+        s,
+        anchors,
+        w,
+        centres,
+        csq,
+        offset,
+        scale,
+        sigma2,
+        const,
+        d,
+        eps,
+        pcfg,
+        scfg,
+        path,
+        sws,
+    )
     return path, length, iters
 
 
@@ -253,60 +330,33 @@ def nearest(
     Returns:
         index, geodesic length, path (T, D) from the node to the query, snakes relaxed.
     """
-    m = nodes.shape[0]
+    m, dim = nodes.shape
     c = m if n_cand <= 0 or n_cand >= m else n_cand
     chord = np.empty(m)
     for i in range(m):
         acc = 0.0
-        for j in range(query.shape[0]):
+        for j in range(dim):
             u = query[j] - nodes[i, j]
             acc += u * u
         chord[i] = math.sqrt(acc)
     order = np.argsort(chord, kind="mergesort")[:c]
+    sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0])
+    best_path = np.empty((s.shape[0], dim))
+    path = np.empty((s.shape[0], dim))
+    model = (w, centres, csq, offset, scale, sigma2, const, d, eps)
     best = order[0]
-    best_path, best_len, _ = snake(
-        nodes[best],
-        query,
-        s,
-        anchors,
-        w,
-        centres,
-        csq,
-        offset,
-        scale,
-        sigma2,
-        const,
-        d,
-        eps,
-        pcfg,
-        scfg,
-    )
+    best_len, _ = _snake_into(nodes[best], query, s, anchors, *model, pcfg, scfg, best_path, sws)
     n_snakes = 1
     bound = best_len  # candidates are pruned against the first snake, as the batched path does
     for r in range(1, c):
         i = order[r]
         if not chord[i] < bound:
             continue
-        path, length, _ = snake(
-            nodes[i],
-            query,
-            s,
-            anchors,
-            w,
-            centres,
-            csq,
-            offset,
-            scale,
-            sigma2,
-            const,
-            d,
-            eps,
-            pcfg,
-            scfg,
-        )
+        length, _ = _snake_into(nodes[i], query, s, anchors, *model, pcfg, scfg, path, sws)
         n_snakes += 1
         if length < best_len:
-            best, best_len, best_path = i, length, path
+            best, best_len = i, length
+            best_path, path = path, best_path
     return best, best_len, best_path, n_snakes
 
 
