@@ -121,18 +121,20 @@ class VectorSpace(Space):
         return self._sq[:n]
 
     def nearest(self, query, nodes):
-        if self.norm == 2:
-            # |x - q|_w^2 = |x|_w^2 - 2 x.(w^2 q) + |q|_w^2, exact up to cancellation
-            sq = self._squared_norms(nodes)
-            wq = self._w2 * query
-            d = sq - 2.0 * (nodes @ wq)
-            lo = float(d.min())
-            margin = 1e-9 * (float(sq.max()) + float(query @ wq)) + 1e-300
-        else:
-            d = np.abs(nodes - query) @ self.weights
-            lo = float(d.min())
-            margin = 1e-12 * lo + 1e-300
-        near = np.flatnonzero(d <= lo + margin)  # every vertex that may be the least in torch
+        # an overflowing screen (coordinates near 1e154) is caught below, so it does not warn
+        with np.errstate(over="ignore", invalid="ignore"):
+            if self.norm == 2:
+                # |x - q|_w^2 = |x|_w^2 - 2 x.(w^2 q) + |q|_w^2, exact up to cancellation
+                sq = self._squared_norms(nodes)
+                wq = self._w2 * query
+                d = sq - 2.0 * (nodes @ wq)
+                lo = float(d.min())
+                margin = 1e-9 * (float(sq.max()) + float(query @ wq)) + 1e-300
+            else:
+                d = np.abs(nodes - query) @ self.weights
+                lo = float(d.min())
+                margin = 1e-12 * lo + 1e-300
+            near = np.flatnonzero(d <= lo + margin)  # every vertex that may be least in torch
         if len(near) == 0:  # the screen overflowed (coordinates near 1e154): settle all in torch
             near = np.arange(len(nodes))
         if len(near) == 1:

@@ -3,6 +3,7 @@
 import copy
 import sys
 import types
+import warnings
 
 import numpy as np
 import pytest
@@ -341,8 +342,11 @@ def test_manifold_sampling_reaches_goal_with_few_projection_failures(
 
 
 def test_vector_space_nearest_survives_overflowing_screens():
+    """The overflowing screen falls back to torch, and warns nothing."""
     space = VectorSpace(np.ones(2), 2)
     nodes = np.array([[1e200, 0.0], [0.0, 0.0], [3e200, 1.0]])
-    near = space.nearest(np.array([2e200, 0.0]), nodes)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        near = space.nearest(np.array([2e200, 0.0]), nodes)
     ref = space.distances_torch(torch.from_numpy(nodes), torch.tensor([2e200, 0.0]))
     assert near.index == int(ref.argmin())
