@@ -163,3 +163,50 @@ def test_kernels_are_cached_on_disk_and_strict():
     for f in kernels:
         assert type(f._cache).__name__ != "NullCache", f"{f.__name__} is not cached"
         assert not f.targetoptions.get("fastmath"), f"{f.__name__} uses fastmath"
+
+
+_FIRST_QUERIES = """
+import sys, numpy as np, torchmanifold
+from torchmanifold import ProjectionConfig, SnakeConfig
+from torchmanifold.compiled import CompiledManifold, _numba
+from numba.core.registry import CPUDispatcher
+kernels = [f for f in vars(_numba).values() if isinstance(f, CPUDispatcher)]
+model = torchmanifold.load(sys.argv[1])
+cm = CompiledManifold(model, ProjectionConfig(max_step=0.25), SnakeConfig(rtol=1e-4))
+before = {f.__name__: len(f.signatures) for f in kernels}
+with np.load(sys.argv[2]) as qs:
+    x, nodes, dx = qs["project_x"][0], qs["nodes"][:40], float(qs["dx"])
+cm.project(x)
+cm.snake(nodes[0], nodes[30])
+_, _, path = cm.nearest(x, nodes)
+cm.walk(path, dx)
+after = {f.__name__: len(f.signatures) for f in kernels}
+assert after == before, (before, after)
+print(sum(before.values()))
+"""
+
+
+@needs_numba
+def test_construction_compiles_so_the_first_queries_do_not(tmp_path):
+    """A planner's timed solve never pays the JIT: in a fresh process, construction leaves no
+    kernel to compile for real queries."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}  # cold: nothing cached yet
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            _FIRST_QUERIES,
+            str(DATA / "mrrt_kick_model.safetensors"),
+            str(DATA / "mrrt_kick_queries.npz"),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert int(out.stdout.split()[-1]) >= 8  # the kernels compiled at construction

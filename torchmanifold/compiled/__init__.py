@@ -12,7 +12,7 @@ path stays the reference and serves batches and GPUs.
 
 Numba is optional: without it :meth:`CompiledManifold.available` is False and construction
 raises :class:`~torchmanifold.TorchManifoldError`. Compiled code is cached on disk
-(``cache=True``) so only the first process compiles (about 10-30 s; then well under a second to
+(``cache=True``) so only the first process compiles (about 10 s here; then about half a second to
 load). The cache lives where Numba puts it: ``$NUMBA_CACHE_DIR`` when that is set (set it for
 read-only installs, CI caches or containers), else ``__pycache__`` next to this package, else
 Numba's user-wide cache directory when the package directory is not writable.
@@ -36,7 +36,9 @@ class CompiledManifold:
     """Single-query mirror of Projection, Snake and walk for a CPU float64 LSML.
 
     The model's arrays are copied at construction: a model trained or moved afterwards needs a
-    new object.
+    new object. Construction also compiles the kernels (or loads them from the disk cache), so
+    the first object in a process takes up to 10 s cold and about 0.5 s warm; later ones are
+    immediate.
 
     Args:
         model: a float64 LSML on the CPU.
@@ -101,6 +103,17 @@ class CompiledManifold:
         self._scfg = np.array(
             [sc.step_size, sc.max_step * ns, sc.rtol, sc.n_iter], dtype=np.float64
         )
+        self._compile()
+
+    def _compile(self) -> None:
+        """Compile every kernel now, or load it from the disk cache: one query of each kind on
+        the model's own anchors, with the argument types of real queries. The first real query,
+        and a planner's timed solve, then pays nothing for the JIT (up to 10 s cold)."""
+        a = self._anchors
+        self.project(a[0])
+        self.snake(a[0], a[min(1, len(a) - 1)])
+        _, _, path = self.nearest(a[0], a[: min(2, len(a))])
+        self.walk(path, 1.0)
 
     @staticmethod
     def available() -> bool:
