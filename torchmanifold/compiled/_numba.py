@@ -12,7 +12,7 @@ Model arrays, passed to every kernel:
 
 The public kernels allocate their scratch arrays once per call and hand them to the ``_into``
 kernels, which write their results into arrays they are given: a snake evaluates the basis a
-thousand times, and allocating its five small arrays each time cost a fifth of the run. The
+thousand times, and allocating its five small arrays each time cost a sixth of a query. The
 arithmetic, and so every result, is the same either way.
 """
 
