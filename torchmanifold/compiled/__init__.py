@@ -37,7 +37,7 @@ class CompiledManifold:
 
     The model's arrays are copied at construction: a model trained or moved afterwards needs a
     new object. Construction also compiles the kernels (or loads them from the disk cache), so
-    the first object in a process takes up to 10 s cold and about 0.5 s warm; later ones are
+    the first object in a process takes about 10 s cold here and 0.5 s warm; later ones are
     immediate.
 
     Args:
@@ -108,7 +108,7 @@ class CompiledManifold:
     def _compile(self) -> None:
         """Compile every kernel now, or load it from the disk cache: one query of each kind on
         the model's own anchors, with the argument types of real queries. The first real query,
-        and a planner's timed solve, then pays nothing for the JIT (up to 10 s cold)."""
+        and a planner's timed solve, then pays nothing for the JIT (about 10 s cold here)."""
         a = self._anchors
         self.project(a[0])
         self.snake(a[0], a[min(1, len(a) - 1)])
