@@ -284,25 +284,8 @@ def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, ep
     dim = a.shape[0]
     sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0])
     path = np.empty((s.shape[0], dim))
-    length, iters = _snake_into(
-        a,
-        b,
-        s,
-        anchors,
-        w,
-        centres,
-        csq,
-        offset,
-        scale,
-        sigma2,
-        const,
-        d,
-        eps,
-        pcfg,
-        scfg,
-        path,
-        sws,
-    )
+    model = (w, centres, csq, offset, scale, sigma2, const, d, eps)
+    length, iters = _snake_into(a, b, s, anchors, *model, pcfg, scfg, path, sws)
     return path, length, iters
 
 
