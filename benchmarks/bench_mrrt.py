@@ -13,8 +13,9 @@ LSML, cRRT with the Euclidean metric, seeds 0-4 interleaved): the planner overhe
 its wall time less its evaluator time, per iteration, against the evaluator time per sample of
 the same runs; and the wall time of mRRT against cRRT's.
 
-Also prints the JIT compile time of the compiled path, cold (empty cache directory) and warm
-(cached on disk), each in a fresh process. Run it alone, at one thread:
+It also prints how the compiled path's nearest answers agree with the torch path's on the
+replayed queries, and the JIT compile time of the compiled path, cold (empty cache directory)
+and warm (cached on disk), each in a fresh process. Run it alone, at one thread:
 
     PYTHONPATH=. OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_mrrt.py [--quick]
 """
@@ -80,19 +81,42 @@ def replay_compiled(cm: CompiledManifold, qs: dict) -> float:
     return time.perf_counter() - t0
 
 
-def replay_torch(model, qs: dict, stride: int = 1) -> float:
-    """Seconds to answer every ``stride``-th recorded query with the torch path, scaled to all."""
+def replay_torch(model, qs: dict, stride: int = 1) -> tuple[float, dict]:
+    """Seconds to answer every ``stride``-th recorded query with the torch path, scaled to all,
+    and its nearest-query answers by query index: (vertex, path (T, D), length, step (D,))."""
     proj, snake, dx = Projection(model, PROJ), Snake(model, SNAKE, PROJ), float(qs["dx"])
     px = torch.from_numpy(qs["project_x"][::stride])
     nq = torch.from_numpy(qs["nearest_query"])
     nodes = torch.from_numpy(qs["nodes"])
+    answers = {}
     t0 = time.perf_counter()
     for x in px:
         proj(x[None])
     for k in range(0, len(nq), stride):
         off, m = int(qs["nearest_offset"][k]), int(qs["nearest_m"][k])
-        walk(snake.nearest(nq[k][None], nodes[off : off + m]).paths, dx)
-    return (time.perf_counter() - t0) * stride
+        res = snake.nearest(nq[k][None], nodes[off : off + m])
+        answers[k] = (res.index[0], res.paths[0], res.distance[0], walk(res.paths, dx).points[0])
+    return (time.perf_counter() - t0) * stride, answers
+
+
+def agreement(cm: CompiledManifold, qs: dict, answers: dict, atol: float = 1e-9) -> str:
+    """How the compiled path's nearest answers compare with the torch path's (the test,
+    tests/torchmanifold/test_compiled.py, also explains the queries outside atol)."""
+    same, within, worst = 0, 0, 0.0
+    for k, (index, path, length, step) in answers.items():
+        off, m = int(qs["nearest_offset"][k]), int(qs["nearest_m"][k])
+        i, dist, p = cm.nearest(qs["nearest_query"][k], qs["nodes"][off : off + m])
+        ours = np.concatenate([cm.walk(p, float(qs["dx"])), p.ravel(), [dist]])
+        ref = np.concatenate([step.numpy(), path.numpy().ravel(), [float(length)]])
+        d = float(np.abs(ours - ref).max()) / max(1.0, float(np.abs(ref).max()))  # as the test
+        same += i == int(index)
+        within += d <= atol
+        worst = max(worst, d)
+    n = len(answers)
+    return (
+        f"compiled vs torch on {n} nearest queries: the same vertex on {same}/{n}; path, length "
+        f"and next vertex within {atol:g} on {within}/{n} (worst {worst:.2g})"
+    )
 
 
 def expansion_seconds(repeat: int) -> list[float]:
@@ -183,7 +207,8 @@ def main() -> None:
     t_exp = expansion_seconds(30)  # before and after the replays
     # interleave the measurements so that load swings hit both
     t_c = [replay_compiled(cm, qs) for _ in range(args.repeat)]
-    t_t = [replay_torch(model, qs, stride=4 if args.quick else 1)]
+    t_torch, answers = replay_torch(model, qs, stride=4 if args.quick else 1)
+    t_t = [t_torch]
     t_exp += expansion_seconds(30)
     t_c += [replay_compiled(cm, qs) for _ in range(args.repeat)]
     n_p, n_n = len(qs["project_x"]), len(qs["nearest_query"])
@@ -201,6 +226,7 @@ def main() -> None:
             )
     t_c, t_t = statistics.median(t_c), statistics.median(t_t)
     print(f"speed-up compiled over torch: {t_t / t_c:.1f}x")
+    print(agreement(cm, qs, answers))
     end_to_end(range(2 if args.quick else 5))
 
 
