@@ -412,7 +412,7 @@ def build_jobs(spec: SweepSpec, task_names: Sequence[str], setups: Mapping[tuple
     for ti, name in enumerate(task_names):
         for pi, point in enumerate(points):
             planner_point, n_demos, rollout = split_point(point)
-            settings = _asdict(PlannerSettings(**planner_point))
+            settings = PlannerSettings(**planner_point).to_json()
             setup = setups[ti, n_demos].job_json()
             label = spec.grid.label(point)
             for planner in spec.planners:
@@ -432,12 +432,6 @@ def build_jobs(spec: SweepSpec, task_names: Sequence[str], setups: Mapping[tuple
                     jobs.append(Job(jid, params))
                     info[jid] = JobInfo(name, pi, planner, trial)
     return jobs, info
-
-
-def _asdict(settings) -> dict[str, Any]:
-    from dataclasses import asdict
-
-    return asdict(settings)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -122,6 +122,26 @@ def _norm(v):
 
 
 @njit(**_JIT)
+def _coordinates(q, v, coef):
+    """Tangent coordinates coef (d,) = Q^T v of v (D,) in the basis q (D, d)."""
+    for c in range(q.shape[1]):
+        acc = 0.0
+        for j in range(q.shape[0]):
+            acc += q[j, c] * v[j]
+        coef[c] = acc
+
+
+@njit(**_JIT)
+def _lift(q, coef, alpha, step):
+    """The ambient step (D,) = alpha Q coef of tangent coordinates coef (d,)."""
+    for j in range(q.shape[0]):
+        acc = 0.0
+        for c in range(q.shape[1]):
+            acc += q[j, c] * coef[c]
+        step[j] = alpha * acc
+
+
+@njit(**_JIT)
 def project_workspace(dim, d, k, f):
     """Scratch arrays of one projection: the basis's, then diff (D,), coef (d,), step (D,)."""
     return basis_workspace(dim, d, k, f), (np.empty(dim), np.empty(d), np.empty(dim))
@@ -147,11 +167,7 @@ def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, 
         q = _basis_into(cur, w, centres, csq, offset, scale, sigma2, const, d, eps, ws)
         for j in range(dim):
             diff[j] = x[j] - cur[j]
-        for c in range(d):
-            acc = 0.0
-            for j in range(dim):
-                acc += q[j, c] * diff[j]
-            coef[c] = acc
+        _coordinates(q, diff, coef)
         res = _norm(coef)
         if res > residual:
             alpha = 0.5 * alpha
@@ -160,11 +176,7 @@ def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, 
         residual = res
         if not (res > atol + rtol * _norm(diff) and iters < max_iter):
             break
-        for j in range(dim):
-            acc = 0.0
-            for c in range(d):
-                acc += q[j, c] * coef[c]
-            step[j] = alpha * acc
+        _lift(q, coef, alpha, step)
         fac = cap / max(_norm(step), cap)
         for j in range(dim):
             cur[j] = cur[j] + step[j] * fac
@@ -251,16 +263,8 @@ def _snake_into(
                 g[t, j] = 2.0 * path[t, j] - path[t - 1, j] - path[t + 1, j]
         for t in range(1, t_pts - 1):
             q = _basis_into(path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, ws)
-            for c in range(d):
-                acc = 0.0
-                for j in range(dim):
-                    acc += q[j, c] * g[t, j]
-                coef[c] = acc
-            for j in range(dim):
-                acc = 0.0
-                for c in range(d):
-                    acc += q[j, c] * coef[c]
-                step[j] = step_size * acc
+            _coordinates(q, g[t], coef)
+            _lift(q, coef, step_size, step)
             fac = cap / max(_norm(step), cap)
             for j in range(dim):
                 path[t, j] = path[t, j] - step[j] * fac
