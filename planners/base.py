@@ -93,7 +93,7 @@ class TreePlanner:
         cfg, p, space, goal = self.config, self.problem, self.space, self.problem.goal
         t0 = time.perf_counter()
         tol, dx, bias = goal.tolerance, cfg.step_size, cfg.goal_bias
-        tiny = DEGENERATE_RTOL * dx
+        tiny = DEGENERATE_RTOL * min(dx, float(self._span.max()))  # a step of 1e9 is no scale
         deadline = None if cfg.max_time_s is None else t0 + cfg.max_time_s
         cap = 256
         verts = np.empty((cap, p.dim))
@@ -195,4 +195,6 @@ SCREEN_RTOL = 1e-9
 
 DEGENERATE_RTOL = 1e-9
 """A step shorter than this fraction of the step size (largest coordinate change) adds no
-vertex: the target lay on a tree vertex. Counted in ``n_degenerate``."""
+vertex: the target lay on a tree vertex. Counted in ``n_degenerate``. A step size larger than
+the box's widest side counts as that side, so that a huge step never makes every real step
+"degenerate"."""

@@ -80,3 +80,32 @@ class PlanResult:
     @property
     def success(self) -> bool:
         return self.status is PlanStatus.SUCCESS
+
+    @property
+    def stop_reason(self) -> str:
+        """Why the run ended, in one sentence; for a run that added no vertex, what every
+        iteration ran into (projection failures, degenerate steps, the evaluator's reasons,
+        ``outside bounds`` for steps that left the sampling box)."""
+        m = self.metrics
+        if self.success:
+            return f"reached the goal after {m.iterations} iterations"
+        ended = {
+            PlanStatus.ITERATION_LIMIT: f"the iteration limit ({m.iterations})",
+            PlanStatus.SAMPLE_LIMIT: f"the sample limit ({m.n_samples})",
+            PlanStatus.TIME_LIMIT: "the time limit",  # no timing: records stay reproducible
+        }.get(self.status, str(self.status))
+        if m.tree_size > 1:
+            return (
+                f"stopped at {ended} with {m.tree_size} vertices, {self.goal_distance:.4g} from "
+                "the goal"
+            )
+        causes = [
+            f"{m.n_projection_failures} random points did not project onto the manifold",
+            f"{m.n_degenerate} steps had zero length",
+        ]
+        counts = (m.n_projection_failures, m.n_degenerate)
+        causes = [c for c, n in zip(causes, counts, strict=True) if n]
+        causes += [f"{n} expansions were invalid ({r})" for r, n in self.invalid_reasons.items()]
+        return f"no progress: stopped at {ended} without adding a vertex; " + (
+            "; ".join(causes) if causes else "no iteration ran"
+        )

@@ -58,6 +58,11 @@ class TrainingReport:
 #: afterwards) to give bit-identical models whatever ``torch.set_num_threads`` says.
 TRAINING_THREADS = 1
 
+MAX_TRAINING_POINTS = 20_000
+"""The most points :func:`fit_lsml` trains on. Training memory grows with the neighbour pairs
+(about 11 per point) times the features and restarts: about 1 GB at this size, where 10^6 points
+would need tens of GB. Subsample denser data (every k-th sample of each trajectory)."""
+
 
 @contextmanager
 def pinned_threads(n: int = TRAINING_THREADS) -> Iterator[None]:
@@ -261,6 +266,7 @@ def fit_lsml(
         InvalidArgumentError: NaN, inf or complex values in the data, or a dtype other than
             float32 and float64.
         DimensionError: bad shapes, or d >= D.
+        InvalidArgumentError: also more than :data:`MAX_TRAINING_POINTS` points.
         InsufficientDataError: fewer points than neighbours + 1, fewer than d + 2 distinct
             points, fewer than 2 centres, or only coincident points as neighbours.
     """
@@ -274,6 +280,11 @@ def _fit(data, cfg: LSMLConfig, progress: bool, dtype: torch.dtype) -> tuple[LSM
     t0 = time.perf_counter()
     x, set_ids, temporal = stack_data(data, dtype)
     n, dim = x.shape
+    if n > MAX_TRAINING_POINTS:
+        raise InvalidArgumentError(
+            f"data has N={n:,} points; training takes at most {MAX_TRAINING_POINTS:,} "
+            "(subsample it, e.g. every k-th sample of each trajectory)"
+        )
     d = cfg.manifold_dim
     if d >= dim:
         raise DimensionError(f"manifold_dim d={d} must be < D={dim}")

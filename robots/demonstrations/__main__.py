@@ -16,7 +16,7 @@ import numpy as np
 
 from ..khr2hv import load
 from ..sim import RolloutEvaluator
-from .data import DATA_DIR, Demonstrations, read, save
+from .data import DATA_DIR, DemonstrationFormatError, Demonstrations, read, save
 from .families import FAMILIES, generate_family
 from .generation import generate_all
 from .tasks import MOTIONS
@@ -47,6 +47,32 @@ def _write(demos: Demonstrations, path: Path, check: bool) -> tuple[str, bool]:
     return f"-> {save(demos, path)}", False
 
 
+def _targets(out: Path, only: list[str] | None, families: bool) -> list[Path]:
+    if families:
+        return [out / "families" / f"{n}.json" for n in (only or FAMILIES) if n in FAMILIES]
+    return [out / f"{n}.json" for n in (only or MOTIONS)]
+
+
+def check_targets(out: Path, only: list[str] | None = None, families: bool = False) -> None:
+    """Refuse to overwrite a file that is not a demonstration file (a user's file that
+    happens to share a task's name); call it before any recording.
+
+    Raises:
+        ValueError: naming the file.
+    """
+    for path in _targets(Path(out), only, families):
+        if path.is_symlink() or (path.exists() and not path.is_file()):
+            raise ValueError(f"{path} is a link or a folder; refusing to replace it")
+        if path.exists():
+            try:
+                read(path)
+            except DemonstrationFormatError as e:
+                raise ValueError(
+                    f"{path} exists and is not a demonstration file ({e}); refusing to "
+                    "overwrite it: give another --out"
+                ) from None
+
+
 def regenerate(
     out: Path = DATA_DIR,
     seed: int = 0,
@@ -67,9 +93,14 @@ def regenerate(
 
     Returns:
         True if some file differs (only with ``check``).
+
+    Raises:
+        ValueError: a file to be written exists and is not a demonstration file.
     """
     from tqdm.auto import tqdm
 
+    if not check:
+        check_targets(out, only, families)
     robot = load()
     failed = False
     out = Path(out)

@@ -489,7 +489,7 @@ def load_family(source: str | os.PathLike) -> Demonstrations:
 
 def _read_csv(path: Path, dt: float | None, names: tuple[str, ...], degrees: bool):
     try:
-        with path.open(newline="", encoding="utf-8") as f:
+        with path.open(newline="", encoding="utf-8-sig") as f:  # spreadsheets write a BOM
             rows = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
     except (OSError, UnicodeDecodeError, csv.Error) as e:
         raise DemonstrationFormatError(path, None, f"cannot read CSV: {e}") from e

@@ -92,6 +92,17 @@ def _load_demos(source: str):
         raise UsageError(str(e)) from None
 
 
+def _check_joint_limits(robot, demos, source: str) -> None:
+    """Every demonstrated sample within the robot's joint limits (else a bad argument)."""
+    from ..exceptions import InvalidConfigurationError
+
+    for label, traj in zip(demos.trajectory_labels(), demos.trajectories, strict=True):
+        try:
+            robot.check(traj, name=f"{label} trajectory, sample")
+        except InvalidConfigurationError as e:
+            raise UsageError(f"{source}: {e} (mrrt demos check lists every problem)") from None
+
+
 def _robot_and_evaluator():
     from ..khr2hv import load
     from ..sim import RolloutEvaluator
@@ -112,8 +123,14 @@ def _fmt(v) -> str:
 def _demos_generate(args) -> int:
     import time
 
-    from ..demonstrations.__main__ import regenerate
+    from ..demonstrations.__main__ import check_targets, regenerate
 
+    if not args.check:
+        try:
+            cc.demos_dir(str(args.out))  # the default too: the shipped folder of a checkout only
+            check_targets(args.out, args.only, args.families)
+        except (argparse.ArgumentTypeError, ValueError) as e:
+            raise UsageError(str(e)) from None
     t0 = time.perf_counter()
     failed = regenerate(args.out, args.seed, args.only, args.families, args.check, progress=True)
     print(f"{time.perf_counter() - t0:.1f} s")
@@ -197,6 +214,7 @@ def _fit(args) -> int:
     import torchmanifold
     from planners import neighbour_step_size
     from torchmanifold import LSMLConfig, TorchManifoldError
+    from torchmanifold.fit import MAX_TRAINING_POINTS
 
     from ..demonstrations import as_task
     from ..khr2hv import load
@@ -219,8 +237,16 @@ def _fit(args) -> int:
             f"--manifold-dim must be below the {len(demos.joint_names)} joints; "
             f"got {lsml.manifold_dim}"
         )
+    n_points = sum(len(t[:: args.stride]) for t in demos.trajectories)
+    if n_points > MAX_TRAINING_POINTS:
+        raise UsageError(
+            f"{args.demos}: {n_points:,} points (with --stride {args.stride}); training takes at "
+            f"most {MAX_TRAINING_POINTS:,}: pass --stride "
+            f"{math.ceil(args.stride * n_points / MAX_TRAINING_POINTS)} to keep every k-th sample"
+        )
     robot = load()
-    trajs = [torch.tensor(t, dtype=torch.float64) for t in demos.trajectories]
+    _check_joint_limits(robot, demos, args.demos)
+    trajs = [torch.tensor(t[:: args.stride], dtype=torch.float64) for t in demos.trajectories]
     print(
         f"training a {lsml.manifold_dim}-dimensional manifold on {len(trajs)} trajectories "
         f"({sum(len(t) for t in trajs)} points) of {demos.task!r}"
@@ -246,6 +272,7 @@ def _fit(args) -> int:
         "joint_names": list(demos.joint_names),
         "training": training,
         "lsml": asdict(lsml),
+        "stride": args.stride,
     }
     path = torchmanifold.save(model, args.output, extra=extra)
     print(f"train error {rep.train_error:.4g}, held-out error {rep.heldout_error:.4g}")
@@ -361,6 +388,8 @@ def _plan(args) -> int:
     demos = None if args.demos is None else _load_demos(args.demos)  # before any training
     robot, ev = _robot_and_evaluator()
     try:
+        if demos is not None:
+            _check_joint_limits(robot, demos, args.demos)
         if args.model is not None:
             setup, model = _setup_from_model(args.model, args.demos, robot, args)
             _check_in_box(args, robot, setup.lower, setup.upper)
@@ -409,7 +438,7 @@ def _plan(args) -> int:
         "n_projection_failures", "goal_distance", "planning_time_s", "evaluator_time_s",
     )  # fmt: skip
     metrics = {k: rec[k] for k in metric_keys if k in rec}
-    print(f"{planner} on {setup.task!r}: {rec['status']}")
+    print(f"{planner} on {setup.task!r}: {rec['status']}: {rec['stop_reason']}")
     print("  " + ", ".join(f"{k} {_fmt(v)}" for k, v in metrics.items()))
     if rec["invalid_reasons"]:
         print(f"  invalid expansions: {rec['invalid_reasons']}")
@@ -476,7 +505,7 @@ def _read_path(path: Path):
                     f"{str(path)!r}: cannot read the exported trajectory: {e}"
                 ) from None
         try:
-            with path.open(newline="") as f:
+            with path.open(newline="", encoding="utf-8-sig") as f:  # a spreadsheet's BOM too
                 rows = [r for r in csv.reader(f) if r]
         except (OSError, UnicodeDecodeError, csv.Error) as e:
             raise UsageError(f"{str(path)!r}: cannot read CSV: {e}") from None
@@ -526,6 +555,7 @@ def _execute(args) -> int:
 
     from ..exceptions import InvalidConfigurationError
     from ..sim import ExecutionConfig, execute_trajectory, save_trajectory, time_path
+    from ..sim.execution import fastest_target_step
 
     q, traj, defaults = _read_path(args.path)
     if "demos" in defaults:
@@ -566,6 +596,15 @@ def _execute(args) -> int:
                 raise UsageError(f"{str(args.path)!r}: {e}") from None
         elif traj.joint_names != tuple(robot.joint_names):
             raise UsageError(f"{str(args.path)!r}: joint names differ from the robot's")
+        else:
+            excess, row, joint, step = fastest_target_step(robot, traj)
+            if excess > 1 + 1e-9:  # time_path's own targets meet the clamp to rounding
+                print(
+                    f"warning: {args.path}: row {row} moves {joint}'s target by {step:.3g} rad "
+                    f"in one {1e3 * traj.dt:g} ms step, {excess:.1f}x what the servos follow; "
+                    "the robot will lag this trajectory",
+                    file=sys.stderr,
+                )
         print(
             f"executing {traj.n_segments} segments, {traj.duration:.2f} s "
             f"(speed fraction {traj.config.speed_fraction}, hold {traj.config.hold_time} s)"
@@ -650,7 +689,8 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--seed", type=cc.seed, default=0, help="trial i uses planner seed SEED + i")
     p.add_argument(
-        "--out", type=cc.output_dir, default=Path("results/table1"), help="results folder"
+        "--out", type=cc.results_dir, default=Path("results/table1"),
+        help="results folder: new, empty, or an earlier result set (default results/table1)"
     )
     p.add_argument("--no-render", action="store_true", help="skip the filmstrips and GIFs")
     cc.add_runner_arguments(p)
@@ -765,8 +805,8 @@ def build_parser(command: str | None = None) -> Parser:
         description="Record every shipped task's demonstrations again (keyframes, leg IK, "
         "servos in MuJoCo); a file that agrees to 1e-9 is left as it is.",
     )
-    g.add_argument("--out", type=cc.output_dir, default=DATA_DIR, help="output folder "
-                   "(default: the shipped data)")  # fmt: skip
+    g.add_argument("--out", type=cc.demos_dir, default=DATA_DIR, help="output folder "
+                   "(default: the shipped data, in a source checkout)")  # fmt: skip
     g.add_argument("--seed", type=cc.seed, default=0, help="perturbation seed (default 0)")
     g.add_argument("--only", nargs="+", choices=sorted(MOTIONS), help="tasks to regenerate")
     g.add_argument("--families", action="store_true", help="the demonstration families instead")
@@ -824,6 +864,8 @@ def build_parser(command: str | None = None) -> Parser:
     f.add_argument("--n-iter", type=cc.positive_int, default=50, help="alternations (50)")
     f.add_argument("--n-restarts", type=cc.positive_int, default=4, help="restarts (4)")
     f.add_argument("--seed", type=cc.seed, default=0, help="training seed (default 0)")
+    f.add_argument("--stride", type=cc.positive_int, default=1,
+                   help="train on every k-th sample of each trajectory (default 1: all)")  # fmt: skip
     f.add_argument("--bound-margin", type=cc.positive_float, default=0.5,
                    help="sampling box widening per side, a fraction of the extent (0.5)")  # fmt: skip
     f.add_argument("--bound-floor", type=cc.positive_float, default=0.1,
@@ -852,7 +894,8 @@ def build_parser(command: str | None = None) -> Parser:
     gg.add_argument("--target", type=cc.finite_vector, metavar="X,Y,Z",
                     help="swing-sole target relative to the stance sole [m]; the goal is "
                     "solved for on the manifold")  # fmt: skip
-    ends.add_argument("--target-yaw", type=float, help="swing-sole yaw for --target [rad]")
+    ends.add_argument("--target-yaw", type=cc.finite_float,
+                      help="swing-sole yaw for --target [rad]")  # fmt: skip
     ends.add_argument("--stance", choices=("l", "r"), help="stance foot (default: the task's)")
     ends.add_argument("--end-support", choices=("double", "left", "right"),
                       help="support phase the goal must be in (default: the task's)")  # fmt: skip
@@ -890,7 +933,7 @@ def build_parser(command: str | None = None) -> Parser:
     e.add_argument("--stance", choices=("l", "r"), help="stance foot (default: the file's, or r)")
     e.add_argument("--end-support", choices=("double", "left", "right"),
                    help="support phase the motion must end in")  # fmt: skip
-    e.add_argument("--export", type=cc.output_file, metavar="TRAJ.csv",
+    e.add_argument("--export", type=cc.trajectory_csv, metavar="TRAJ.csv",
                    help="write the timed trajectory: CSV plus a JSON sidecar")  # fmt: skip
     e.add_argument("--gif", type=cc.output_file, help="render the physical motion to a GIF")
     e.add_argument("--filmstrip", type=cc.output_file, help="render a filmstrip PNG")
@@ -953,8 +996,8 @@ def main(argv: list[str] | None = None, default_command: str | None = None) -> i
         from ..exceptions import RobotError
 
         if isinstance(e, RobotError | PlannerError | TorchManifoldError):
-            print(f"{prog}: error: {e}", file=sys.stderr)
-            return 1
+            print(f"{prog}: error: {cc.error_text(e)}", file=sys.stderr)
+            return 2 if getattr(e, "other_run", False) else 1  # a resume with other arguments
         raise
 
 

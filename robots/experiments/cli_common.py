@@ -97,6 +97,19 @@ def add_runner_arguments(p: argparse.ArgumentParser, default_workers: int | None
     )
 
 
+def error_text(e: Exception) -> str:
+    """An error's one-line message for the command line: a resume refused because the records
+    belong to a run with other settings says what to type instead of the Python API's advice."""
+    from ..runner import RecordsMismatchError
+
+    if isinstance(e, RecordsMismatchError) and e.other_run:
+        return (
+            f"{e.message}: the records come from a run with other arguments; resume it with "
+            "that run's arguments, or run without --resume to start afresh (replacing them)"
+        )
+    return str(e)
+
+
 def runner_config(args: argparse.Namespace, records_path: Path, sweep: str | None = None):
     """The :class:`robots.runner.RunnerConfig` of parsed runner flags."""
     if args.address is not None and args.backend != "ray":
@@ -130,11 +143,33 @@ def finite_vector(text: str) -> tuple[float, ...]:
     return tuple(out)
 
 
+def finite_float(text: str) -> float:
+    """A finite number (``inf`` and ``nan`` are refused)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number; got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a finite number; got {text!r}")
+    return v
+
+
+def _outside_packages(text: str, what: str) -> None:
+    from ..outputs import check_outside_packages
+
+    try:
+        check_outside_packages(text, what)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
 def output_file(text: str) -> Path:
-    """A file to write: not an existing folder, and its parent not an existing file."""
+    """A file to write: not an existing folder, its parent not an existing file, and not
+    inside the installed packages."""
     p = Path(text)
     if p.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r} is a folder; expected a file to write")
+    _outside_packages(text, "output file")
     for parent in p.parents:
         if parent.exists():
             if not parent.is_dir():
@@ -149,11 +184,37 @@ def output_file(text: str) -> Path:
     return p
 
 
+def trajectory_csv(text: str) -> Path:
+    """Where ``mrrt execute --export`` writes: a ``.csv`` file whose JSON sidecar (same stem) is
+    new or an exported trajectory's, so that no other file is overwritten beside it."""
+    from ..sim.execution import FORMAT
+
+    p = output_file(text)
+    if p.suffix.lower() != ".csv":
+        raise argparse.ArgumentTypeError(f"{text!r}: the exported trajectory is a .csv file")
+    sidecar = p.with_suffix(".json")
+    if sidecar.exists() or sidecar.is_symlink():
+        try:
+            import json
+
+            ours = json.loads(sidecar.read_text(encoding="utf-8")).get("format") == FORMAT
+        except (OSError, UnicodeDecodeError, ValueError, AttributeError):
+            ours = False
+        if sidecar.is_symlink() or not ours:
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: its sidecar {str(sidecar)!r} exists and is not an exported "
+                "trajectory; refusing to overwrite it"
+            )
+    return p
+
+
 def output_dir(text: str) -> Path:
-    """A results folder: missing (it is created) or an existing writable folder, never a file."""
+    """A folder that files are added to (a model cache): missing (it is created) or an existing
+    writable folder, never a file, and not inside the installed packages."""
     p = Path(text)
     if p.exists() and not p.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r} is an existing file; expected a folder")
+    _outside_packages(text, "output folder")
     for q in (p, *p.parents):
         if q.exists():
             if not q.is_dir():
@@ -162,6 +223,34 @@ def output_dir(text: str) -> Path:
                 raise argparse.ArgumentTypeError(f"cannot write into {str(q)!r} (read-only)")
             break
     return p
+
+
+def demos_dir(text: str) -> Path:
+    """The folder ``mrrt demos generate`` writes into: any folder outside the installed
+    packages, or the shipped demonstrations' own folder when the packages run from a source
+    checkout (regenerating the shipped data is what the command is for)."""
+    from ..demonstrations.data import DATA_DIR
+    from ..outputs import is_source_checkout
+
+    p = Path(text)
+    if p.exists() and not p.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is an existing file; expected a folder")
+    if os.path.realpath(p) == os.path.realpath(DATA_DIR) and is_source_checkout():
+        return p
+    return output_dir(text)
+
+
+def results_dir(text: str) -> Path:
+    """A result set's folder (``--out`` of table1, goals and sweep): new, empty or an earlier
+    result set of this project, never a folder of other files (see
+    :func:`robots.runner.check_output_dir`). Nothing is written by the check."""
+    from ..runner import OutputDirError, check_output_dir
+
+    try:
+        check_output_dir(text)
+    except OutputDirError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return Path(text)
 
 
 def demos_source(text: str) -> str:

@@ -139,6 +139,12 @@ class ExperimentConfig:
             get(p)  # an unknown name is an error here, before any work
             if self.planners.count(p) > 1:
                 raise RobotError(f"planner {p!r} is given twice")
+        from ..runner import check_job_count
+
+        check_job_count(
+            len(tasks) * len(self.planners) * self.trials,
+            f"{len(tasks)} tasks x {len(self.planners)} planners x {self.trials} trials",
+        )
         if not isinstance(self.lsml, LSMLConfig):
             raise RobotError(f"lsml must be an LSMLConfig; got {type(self.lsml).__name__}")
         if not isinstance(self.rollout, RolloutConfig):

@@ -124,10 +124,16 @@ class GoalsConfig:
                 raise RobotError(f"{name} must be an integer >= 1; got {v!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise RobotError(f"seed must be an integer >= 0; got {self.seed!r}")
+        from ..runner import check_job_count
         from .backends import get
 
         for p in self.planners:
             get(p)
+        n_targets = sum(len(self.held_out(t)) for t in self.tasks)
+        check_job_count(
+            n_targets * len(self.planners) * self.trials,
+            f"{n_targets} targets x {len(self.planners)} planners x {self.trials} trials",
+        )
 
     def held_out(self, task: str) -> tuple[float, ...]:
         return tuple(self.holdout.get(task, HOLDOUT[task]))
@@ -697,7 +703,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--seed", type=cli_common.seed, default=0, help="trial i uses planner seed SEED + i"
     )
     p.add_argument(
-        "--out", type=Path, default=Path("results/goals"), help="results folder (results/goals)"
+        "--out", type=cli_common.results_dir, default=Path("results/goals"),
+        help="results folder: new, empty, or an earlier result set (default results/goals)"
     )
     cli_common.add_runner_arguments(p)
 

@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import RobotError
+from ..runner import check_job_count
 
 SHIPPED_DIR = Path(__file__).resolve().parents[1] / "data" / "ablations"
 RATIO_METRICS = (
@@ -54,6 +55,10 @@ RATIO_METRICS = (
     ("wall_time_s", "wall time"),
 )  # (points.csv column stem, label) of the mRRT/cRRT ratios
 CONTROL, TREATMENT = "cRRT", "mRRT"
+MAX_GRID_POINTS = 10_000
+"""The most points a grid may have; counted from the axes' lengths before any is listed."""
+MAX_GRID_FILE_BYTES = 1 << 20
+"""The largest grid file read (1 MiB; the shipped ablation is 0.5 kB)."""
 
 
 class SweepError(RobotError, ValueError):
@@ -209,11 +214,24 @@ class Grid:
                 values = (values,)
             if not values:
                 raise SweepError(f"setting {name!r} has no values")
+            if len(values) > MAX_GRID_POINTS:
+                raise SweepError(f"setting {name!r} has {len(values):,} values; a grid has at "
+                                 f"most {MAX_GRID_POINTS:,} points")  # fmt: skip
             parsed = tuple(spec.parse(name, v) for v in values)
             if len(set(parsed)) != len(parsed):
                 raise SweepError(f"setting {name!r} repeats a value: {list(values)}")
             axes.append((name, parsed))
         object.__setattr__(self, "axes", tuple(axes))
+        if self.n_points > MAX_GRID_POINTS:
+            sizes = " x ".join(str(len(v)) for _, v in axes)
+            raise SweepError(
+                f"the grid has {sizes} = {self.n_points:,} points; at most {MAX_GRID_POINTS:,}"
+            )
+
+    @property
+    def n_points(self) -> int:
+        """The number of grid points (1 for an empty grid), without listing them."""
+        return math.prod(len(v) for _, v in self.axes)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -301,6 +319,13 @@ class SweepSpec:
                 raise SweepError(f"{name} must be an integer >= {lo}; got {v!r}")
         if self.seed + self.trials >= 2**63:
             raise SweepError(f"seed + trials must be < 2**63; got {self.seed} + {self.trials}")
+        n = (len(self.tasks), self.grid.n_points, len(self.planners), self.trials)
+        try:
+            check_job_count(
+                math.prod(n), "{} tasks x {} grid points x {} planners x {} trials".format(*n)
+            )
+        except RobotError as e:
+            raise SweepError(str(e)) from None
 
 
 FILE_KEYS = ("tasks", "planners", "trials", "seed", "grid")
@@ -322,6 +347,24 @@ def resolve_grid_file(source: str | os.PathLike) -> Path:
     raise SweepError(f"grid file {s!r} not found (nor a shipped grid: {shipped_grids()})")
 
 
+def _read_yaml(path: Path, text: str) -> Any:
+    """A YAML grid file's content, refusing anchors and aliases: a grid never needs them, and
+    nested aliases expand exponentially ("billion laughs")."""
+    try:
+        import yaml
+    except ImportError:
+        raise SweepError(f"{path}: YAML grid files need PyYAML; use TOML") from None
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        anchor = getattr(event, "anchor", None)
+        if isinstance(event, yaml.AliasEvent) or anchor is not None:
+            mark = event.start_mark
+            raise SweepError(
+                f"{path}, line {mark.line + 1}: YAML anchors and aliases (&{anchor}, *{anchor}) "
+                "are not allowed in a grid file; write the values out"
+            )
+    return yaml.safe_load(text)
+
+
 def read_grid_file(source: str | os.PathLike) -> dict[str, Any]:
     """The keys of a grid file (TOML; YAML with PyYAML), checked: ``grid`` as a :class:`Grid`.
 
@@ -330,20 +373,22 @@ def read_grid_file(source: str | os.PathLike) -> dict[str, Any]:
     """
     path = resolve_grid_file(source)
     try:
+        size = path.stat().st_size
+        if size > MAX_GRID_FILE_BYTES:
+            raise SweepError(f"{path}: {size:,} bytes; a grid file has at most "
+                             f"{MAX_GRID_FILE_BYTES:,}")  # fmt: skip
+        text = path.read_text(encoding="utf-8-sig")
         if path.suffix in (".yaml", ".yml"):
-            try:
-                import yaml
-            except ImportError:
-                raise SweepError(f"{path}: YAML grid files need PyYAML; use TOML") from None
-            raw = yaml.safe_load(path.read_text())
+            raw = _read_yaml(path, text)
         else:
             import tomllib
 
-            raw = tomllib.loads(path.read_text())
+            raw = tomllib.loads(text)
     except SweepError:
         raise
     except Exception as e:  # tomllib.TOMLDecodeError, yaml.YAMLError, OSError, UnicodeError
-        raise SweepError(f"{path}: cannot read the grid file: {e}") from None
+        where = " ".join(str(e).split())  # the whole message, with its line and column
+        raise SweepError(f"{path}: cannot read the grid file: {where}") from None
     if not isinstance(raw, dict):
         raise SweepError(f"{path}: expected a table of {FILE_KEYS}")
     unknown = sorted(set(raw) - set(FILE_KEYS))
@@ -666,7 +711,7 @@ def plot_ratios(spec, task_names, records, info, axis: str, path: Path) -> None:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``mrrt sweep`` flags."""
-    from .cli_common import add_runner_arguments, positive_int, seed
+    from .cli_common import add_runner_arguments, output_dir, positive_int, results_dir, seed
 
     p.description = (
         "cRRT vs mRRT over a grid of named settings: records, points.csv, report.md with the "
@@ -693,11 +738,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trials", type=positive_int, help="trials per point and planner (10)")
     p.add_argument("--seed", type=seed, help="trial i uses planner seed SEED + i (0)")
     p.add_argument(
-        "--out", type=Path, default=Path("results/sweep"), help="results folder (results/sweep)"
+        "--out", type=results_dir, default=Path("results/sweep"),
+        help="results folder: new, empty, or an earlier result set (default results/sweep)"
     )
     p.add_argument(
         "--cache",
-        type=Path,
+        type=output_dir,
         default=None,
         help="trained manifolds (default: the output's work folder, .<out>.work/models)",
     )
@@ -824,7 +870,9 @@ def main(args: argparse.Namespace) -> int:
             return e.exit_code
         except RunnerError as e:
             out.abort()
-            return _error(str(e))
+            from .cli_common import error_text
+
+            return _error(error_text(e))
         rows = summarise(spec, names, summary.records, info)
         ratios = ratio_rows(spec, rows)
         out.write_text("points.csv", points_csv(spec, rows))

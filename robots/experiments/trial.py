@@ -215,7 +215,8 @@ def prepare_task(
             the start and the default goal.
 
     Raises:
-        RobotError: a bad task, index or bound setting (a missing or invalid file raises
+        RobotError: a bad task, index or bound setting, or a demonstrated sample outside the
+            joint limits (a missing or invalid file raises
             :class:`~robots.demonstrations.DemonstrationFormatError`, a RobotError).
     """
     for name, v in (("bound_margin", bound_margin), ("bound_floor", bound_floor)):
@@ -238,6 +239,9 @@ def prepare_task(
 
         robot = load_robot()
     arrays = [np.asarray(demos.trajectories[i], dtype=np.float64) for i in sel]
+    labels = demos.trajectory_labels()
+    for i, a in zip(sel, arrays, strict=True):  # no training on what the robot cannot reach
+        robot.check(a, name=f"task {t.name!r}, {labels[i]} trajectory: sample")
     trajs = [torch.tensor(a) for a in arrays]
     model, training, path = load_or_train(cache_dir, t.name, trajs, lsml)
     dx = neighbour_step_size(model, trajs)
@@ -363,10 +367,11 @@ def run_trial(
 
     Returns:
         A JSON-serialisable dict: ``task``, ``planner``, ``seed``, ``settings``, ``goal``,
-        ``status``, ``success``, the paper's metrics (``path_length``, ``n_samples``,
-        ``tree_size``, ``n_invalid``, ``smoothness`` (see :func:`smoothness`)), ``iterations``,
-        ``n_projection_failures``, ``goal_distance``, ``invalid_reasons``, ``path``, timings
-        ``planning_time_s``, ``evaluator_time_s``; with ``execution`` also ``executable``,
+        ``status``, ``stop_reason`` (:attr:`planners.PlanResult.stop_reason`), ``success``,
+        the paper's metrics (``path_length``, ``n_samples``, ``tree_size``, ``n_invalid``,
+        ``smoothness`` (see :func:`smoothness`)), ``iterations``, ``n_projection_failures``,
+        ``goal_distance``, ``invalid_reasons``, ``path``, timings ``planning_time_s``,
+        ``evaluator_time_s``; with ``execution`` also ``executable``,
         ``exec_reason``, ``exec_failed_segment``, ``task_error_mm``, ``end_support`` (the
         physical support phase at the end) and ``execution_time_s``. A path that was not found
         is not executed: ``executable`` False, ``exec_reason`` "no path", the rest None.
@@ -401,6 +406,7 @@ def run_trial(
         "goal": goal_q.tolist(),
         "step_size": dx,
         "status": result.status.value,
+        "stop_reason": result.stop_reason,
         "success": result.success,
         "path_length": m.path_length,
         "n_samples": m.n_samples,

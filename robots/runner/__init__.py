@@ -33,13 +33,25 @@ from .errors import (
     RunnerError,
     WorkerSetupError,
 )
-from .jobs import Job, JobRecord, RunnerConfig, RunSummary, Worker, params_hash, strip_timings
+from .jobs import (
+    MAX_JOBS,
+    Job,
+    JobRecord,
+    RunnerConfig,
+    RunSummary,
+    Worker,
+    check_job_count,
+    params_hash,
+    strip_timings,
+)
 from .records import RecordsFile, read_records
 from .results import ResultSet, check_output_dir
 from .run import run_jobs
 
 __all__ = [
     "Job",
+    "MAX_JOBS",
+    "check_job_count",
     "Worker",
     "RunnerConfig",
     "JobRecord",

@@ -16,7 +16,20 @@ class RunnerError(RobotError):
 
 
 class RecordsMismatchError(RunnerError):
-    """A records file to resume from belongs to a different sweep, or is damaged mid-file."""
+    """A records file to resume from belongs to a different sweep, or is damaged mid-file.
+
+    Attributes:
+        message: what is wrong, without advice.
+        other_run: the file holds another sweep's records (a resume with other settings); the
+            message then ends with the Python API's way out, which a command line replaces with
+            its own (:attr:`message` stays without it).
+    """
+
+    def __init__(self, message: str, *, other_run: bool = False):
+        self.message = message
+        self.other_run = other_run
+        hint = "; resume with that run's jobs, or pass resume=False to replace its records"
+        super().__init__(message + (hint if other_run else ""))
 
 
 class OutputDirError(RunnerError):

@@ -15,6 +15,10 @@ from .errors import RunnerError
 
 BACKENDS = ("local", "ray")
 TIMING_SUFFIX = "_time_s"
+MAX_JOBS = 100_000
+"""The most jobs one run takes. A trial's record is about 10 kB, so this bounds the records
+file to about 1 GB and the job list to well under that in memory; an experiment checks its job
+count against it before building any job (:func:`check_job_count`)."""
 
 
 def canonical_json(value: Any) -> str:
@@ -272,9 +276,25 @@ class RunSummary:
         return {r.job_id: r for r in self.records}
 
 
+def check_job_count(n: int, what: str) -> None:
+    """Refuse a run of more than :data:`MAX_JOBS` jobs before any is built.
+
+    Args:
+        n: the number of jobs the run would have.
+        what: how the count comes about, for the message (``"3 tasks x 2 planners x 10^9
+            trials"``).
+
+    Raises:
+        RunnerError: ``n > MAX_JOBS``.
+    """
+    if n > MAX_JOBS:
+        raise RunnerError(f"{what} = {n:,} jobs; one run takes at most {MAX_JOBS:,}")
+
+
 def check_jobs(jobs: Sequence[Job]) -> list[Job]:
     """The jobs as a list, after checking their types and that their ids are unique."""
     jobs = list(jobs)
+    check_job_count(len(jobs), "the job list")
     seen: set[str] = set()
     for job in jobs:
         if not isinstance(job, Job):

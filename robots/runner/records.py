@@ -192,19 +192,22 @@ class RecordsFile:
         if header.get("sweep") != sweep:
             raise RecordsMismatchError(
                 f"{path} holds records of sweep {header.get('sweep')!r}, not of this sweep "
-                f"{sweep!r}: use another records path, or resume=False to replace it"
+                f"{sweep!r}",
+                other_run=True,
             )
         by_id = {j.id: j.params_hash for j in jobs}
         previous: dict[str, JobRecord] = {}
         for rec in records:
             if rec.job_id not in by_id:
                 raise RecordsMismatchError(
-                    f"{path} holds a record of job {rec.job_id!r}, which this sweep does not have"
+                    f"{path} holds a record of job {rec.job_id!r}, which this sweep does not have",
+                    other_run=True,
                 )
             if rec.params_hash != by_id[rec.job_id]:
                 raise RecordsMismatchError(
                     f"{path}: job {rec.job_id!r} was recorded with params hash "
-                    f"{rec.params_hash}, this sweep has {by_id[rec.job_id]}: a different sweep"
+                    f"{rec.params_hash}, this sweep has {by_id[rec.job_id]}: a different sweep",
+                    other_run=True,
                 )
             previous[rec.job_id] = rec  # the last line wins
         if torn_len is not None:

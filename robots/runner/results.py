@@ -1,10 +1,19 @@
 """Result sets: an experiment's output files written as one set and swapped in at the end.
 
+What an output folder may be (checked by :func:`check_output_dir` before any work): a new
+folder, an empty folder, or a result set this project wrote (its ``result_set.json`` manifest
+lists every file in it). Any other folder, one holding a single file the manifest does not
+list, or a folder inside the installed packages is refused: a user's files are never replaced.
+
 Layout, for an output folder ``<parent>/<name>``:
 
 - ``<parent>/<name>/``: the last complete result set; replaced as a whole, never edited in place.
   It holds the experiment's files, ``records.jsonl`` (a copy of the run's records),
-  ``result_set.json`` (run id and file list) and the report, written last.
+  ``result_set.json`` (format, run id and file list) and the report, written last.
+- ``<parent>/.<name>.previous/``: the set that the last commit replaced, kept whole so that a
+  user can recover it (``mv .<name>.previous <other name>``). The commit after that deletes
+  only the files its manifest lists; anything else found there is kept, renamed
+  ``.<name>.previous-<run id>``.
 - ``<parent>/.<name>.work/``: stable between runs: ``records.jsonl``, the records file that
   :func:`robots.runner.run_jobs` streams to and resumes from, and ``lock`` (one run at a time).
 - ``<parent>/.<name>.staging-XXXX/``: the set being written; renamed onto ``<name>`` by
@@ -12,9 +21,9 @@ Layout, for an output folder ``<parent>/<name>``:
   elsewhere two renames, so a reader sees the old set, no folder for an instant, or the new set,
   never a mix). A killed run leaves only a staging folder, removed by the next run.
 
-Nothing is ever written into ``<name>`` itself, so a symlink planted there is never followed: the
-old set is deleted with ``shutil.rmtree``, which removes links, not their targets. ``<name>``,
-the work folder and the records file must not be symlinks themselves.
+Nothing is ever written into ``<name>`` itself, and a symlink found there is foreign (refused),
+so none is ever followed. ``<name>``, the work folder, the previous set and the records file must
+not be symlinks themselves.
 """
 
 from __future__ import annotations
@@ -32,10 +41,13 @@ import uuid
 from pathlib import Path, PurePosixPath
 from typing import Any
 
+from ..outputs import package_containing
 from .errors import OutputDirError, RunnerError
 
 MANIFEST = "result_set.json"
 RECORDS = "records.jsonl"
+FORMAT = "manifold-rrt.result-set"
+FORMAT_VERSION = 1
 
 
 def _probe_writable(folder: Path) -> None:
@@ -46,12 +58,65 @@ def _probe_writable(folder: Path) -> None:
         raise OutputDirError(f"output location {folder} is not writable: {e.strerror}") from None
 
 
-def check_output_dir(path: str | os.PathLike) -> Path:
+def _manifest(folder: Path) -> dict[str, Any] | None:
+    """The result-set manifest in ``folder``, or None if there is none this project wrote.
+
+    Sets written before the manifest had a format field (run id, files and report only) are
+    recognised too.
+    """
+    m = folder / MANIFEST
+    if m.is_symlink() or not m.is_file():
+        return None
+    try:
+        doc = json.loads(m.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    if not isinstance(doc, dict) or doc.get("format", FORMAT) != FORMAT:
+        return None
+    files, report = doc.get("files"), doc.get("report")
+    if not (isinstance(files, list) and all(isinstance(f, str) for f in files)):
+        return None
+    if not isinstance(report, str) or not isinstance(doc.get("run_id"), str):
+        return None
+    return doc
+
+
+def _owned(manifest: dict[str, Any]) -> set[str]:
+    return {*manifest["files"], MANIFEST, manifest["report"]}
+
+
+def foreign_entries(folder: str | os.PathLike) -> list[str]:
+    """What in ``folder`` a result set does not own: every file that its manifest does not list
+    and every symlink (a set never writes one), relative to ``folder``, sorted; all entries if
+    there is no manifest."""
+    folder = Path(folder)
+    manifest = _manifest(folder)
+    owned = set() if manifest is None else _owned(manifest)
+    foreign = []
+    for top, dirs, files in os.walk(folder):
+        rel = Path(top).relative_to(folder)
+        for d in list(dirs):
+            if (Path(top) / d).is_symlink():  # os.walk does not descend into links
+                foreign.append(str(rel / d))
+                dirs.remove(d)
+        foreign += [
+            str(rel / f)
+            for f in files
+            if (rel / f).as_posix() not in owned or (Path(top) / f).is_symlink()  # never ours
+        ]
+    return sorted(os.path.normpath(f) for f in foreign)
+
+
+def check_output_dir(path: str | os.PathLike, *, create: bool = False) -> Path:
     """Check that ``path`` can receive a result set; call it before any work.
 
-    ``path`` may not exist yet (its parents are created). It must not be a file or a symlink,
-    and both it (if it exists) and its parent must be writable (checked by creating and removing
-    a folder, so that this is right for root too).
+    ``path`` may not exist yet (with ``create``, its parents are created; otherwise nothing is
+    written, so it can check a command-line argument), or be an empty folder, or hold a
+    result set this project wrote and nothing else. Any other existing folder is refused, so
+    a folder of the user's files is never replaced; so is a folder inside the installed
+    packages. It must not be a file or a symlink, and both it (if it exists) and its parent
+    must be writable (checked by creating and removing a folder, so that this is right for
+    root too).
 
     Returns:
         ``path`` as an absolute path.
@@ -64,14 +129,33 @@ def check_output_dir(path: str | os.PathLike) -> Path:
         raise OutputDirError(f"output folder {out} is a symlink; refusing to follow it")
     if out.exists() and not out.is_dir():
         raise OutputDirError(f"output folder {out} exists and is a file, not a folder")
+    root = package_containing(out)
+    if root is not None:
+        raise OutputDirError(
+            f"output folder {out} is inside the installed package {root}; choose one outside it"
+        )
+    if out.is_dir():
+        foreign = foreign_entries(out)
+        if foreign:
+            what = "is a result set with files it did not write" if _manifest(out) else (
+                "exists and is not a result set of this project")  # fmt: skip
+            shown = ", ".join(repr(f) for f in foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+            raise OutputDirError(
+                f"output folder {out} {what} ({len(foreign)}: {shown}); refusing to replace "
+                "them: give a new or empty folder, or an earlier result set"
+            )
     parent = out.parent
     if parent.exists() and not parent.is_dir():
         raise OutputDirError(f"the parent of the output folder, {parent}, is not a folder")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise OutputDirError(f"cannot create the output folder's parent {parent}: {e}") from None
-    _probe_writable(parent)
+    if create:
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise OutputDirError(f"cannot create the output folder's parent: {e}") from None
+    existing = next(p for p in (parent, *parent.parents) if p.exists())
+    if not existing.is_dir():
+        raise OutputDirError(f"cannot create the output folder {out}: {existing} is a file")
+    _probe_writable(existing)
     if out.exists():
         _probe_writable(out)
     return out
@@ -94,6 +178,25 @@ def _exchange(a: Path, b: Path) -> bool:
     if err in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
         return False
     raise OSError(err, os.strerror(err), str(a))
+
+
+def _remove_owned(folder: Path) -> list[str]:
+    """Delete the files that ``folder``'s manifest lists (links as links), then its empty
+    subfolders and itself if empty; returns what was left (foreign entries)."""
+    manifest = _manifest(folder)
+    if manifest is not None:
+        for name in _owned(manifest):
+            f = folder / name
+            if f.is_symlink() or f.is_file():
+                f.unlink()
+    for top, dirs, _ in os.walk(folder, topdown=False):
+        for d in dirs:
+            with contextlib.suppress(OSError):  # not empty, or a link to a folder
+                if not (Path(top) / d).is_symlink():
+                    (Path(top) / d).rmdir()
+    with contextlib.suppress(OSError):
+        folder.rmdir()
+    return foreign_entries(folder) if folder.exists() else []
 
 
 def _fsync_dir(folder: Path) -> None:
@@ -126,16 +229,25 @@ class ResultSet:
                  run_id: str | None = None):  # fmt: skip
         import fcntl
 
-        self.out = check_output_dir(out)
+        self.out = check_output_dir(out, create=True)
         self.report_name = self._check_name(report_name)
         self.run_id = run_id or time.strftime("%Y%m%dT%H%M%S") + "-" + uuid.uuid4().hex[:8]
         parent, name = self.out.parent, self.out.name
         self.work = parent / f".{name}.work"
         if self.work.is_symlink() or (self.work.exists() and not self.work.is_dir()):
             raise OutputDirError(f"work folder {self.work} is a symlink or a file; remove it")
+        self.previous = parent / f".{name}.previous"
+        if self.previous.is_symlink() or (self.previous.exists() and not self.previous.is_dir()):
+            raise OutputDirError(f"{self.previous} is a symlink or a file; remove it")
         self.work.mkdir(exist_ok=True)
         lock_path = self.work / "lock"
-        self._lock_fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+        try:
+            self._lock_fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+        except OSError as e:
+            raise OutputDirError(
+                f"cannot open the lock file {lock_path} ({e.strerror}); if it is a symlink, "
+                "remove it"
+            ) from None
         try:
             fcntl.flock(self._lock_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -152,14 +264,28 @@ class ResultSet:
         return self.work / RECORDS
 
     def _recover(self, parent: Path, name: str) -> None:
-        """Remove what killed runs left; restore the old set if a swap was cut in half."""
-        olds = sorted(parent.glob(f".{name}.old-*"))
+        """Finish what killed runs left: restore the old set if a swap was cut in half (or keep
+        it as the previous set), and remove staging folders (only this code writes there)."""
+        olds = sorted(p for p in parent.glob(f".{name}.old-*") if p.is_dir() and not p.is_symlink())
         if not self.out.exists() and olds:
             os.rename(olds[-1], self.out)
             olds = olds[:-1]
-        for stale in [*olds, *parent.glob(f".{name}.staging-*")]:
+        for old in olds:
+            self._keep_previous(old)
+        for stale in parent.glob(f".{name}.staging-*"):
             if stale.is_dir() and not stale.is_symlink():
                 shutil.rmtree(stale, ignore_errors=True)
+
+    def _keep_previous(self, old: Path) -> None:
+        """Make ``old`` the previous set; the one before it loses only the files it owns."""
+        if self.previous.exists():
+            left = _remove_owned(self.previous)
+            if left:
+                keep = self.previous.with_name(f"{self.previous.name}-{self.run_id}")
+                os.rename(self.previous, keep)
+                print(f"note: {keep} keeps {len(left)} file(s) that no result set wrote "
+                      f"(first: {left[0]!r})", file=sys.stderr)  # fmt: skip
+        os.rename(old, self.previous)
 
     @staticmethod
     def _check_name(name: str) -> str:
@@ -224,7 +350,13 @@ class ResultSet:
         if include_records and self.records_path.is_file() and not self.records_path.is_symlink():
             self._write(self.staging / RECORDS, self.records_path.read_bytes())
         files = [*self._written, *([RECORDS] if (self.staging / RECORDS).exists() else [])]
-        manifest = {"run_id": self.run_id, "files": sorted(files), "report": self.report_name}
+        manifest = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "run_id": self.run_id,
+            "files": sorted(files),
+            "report": self.report_name,
+        }
         self._write(self.staging / MANIFEST, (json.dumps(manifest, indent=2) + "\n").encode())
         report = report.encode() if isinstance(report, str) else report
         target = self.staging / self.report_name
@@ -235,13 +367,18 @@ class ResultSet:
         os.chmod(self.staging, 0o777 & ~umask)  # mkdtemp made it 0700
         _fsync_dir(self.staging)
         if self.out.exists():
+            added = foreign_entries(self.out)  # files put there during the run are kept
             if _exchange(self.staging, self.out):
-                shutil.rmtree(self.staging)  # now the old set
+                old = self.staging
             else:
                 old = self.out.with_name(f".{self.out.name}.old-{self.run_id}")
                 os.rename(self.out, old)
                 os.rename(self.staging, self.out)
-                shutil.rmtree(old)
+            self._keep_previous(old)
+            if added:
+                print(f"note: {self.out} held {len(added)} file(s) that no result set wrote "
+                      f"(first: {added[0]!r}); they are kept in {self.previous}",
+                      file=sys.stderr)  # fmt: skip
         else:
             os.rename(self.staging, self.out)
         _fsync_dir(self.out.parent)
@@ -280,5 +417,12 @@ class ResultSet:
 
 
 def read_result_set(out: str | os.PathLike) -> dict[str, Any]:
-    """The manifest of the set in ``out`` (run id, files, report)."""
-    return json.loads((Path(out) / MANIFEST).read_text())
+    """The manifest of the set in ``out`` (format, run id, files, report).
+
+    Raises:
+        OutputDirError: ``out`` holds no result set of this project.
+    """
+    manifest = _manifest(Path(out))
+    if manifest is None:
+        raise OutputDirError(f"{out} holds no result set ({MANIFEST} missing or foreign)")
+    return manifest

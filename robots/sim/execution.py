@@ -393,6 +393,26 @@ def relative_swing(feet: dict, stance=Support.RIGHT) -> tuple[np.ndarray, float]
     return pos, float(math.atan2(math.sin(yaw), math.cos(yaw)))
 
 
+def fastest_target_step(robot, trajectory: TimedTrajectory) -> tuple[float, int, str, float]:
+    """The largest servo-target change between two control steps, against what the servos'
+    velocity clamp lets a target move (``max_speed * dt``; the first step may also lead by the
+    servo lag ``max_speed / P``, as :func:`time_path` makes it). A hand-edited trajectory that
+    exceeds it commands what the servos cannot follow: the robot lags the trajectory.
+
+    Returns:
+        ``(excess, row, joint, step)``: the step's ratio to its limit (> 1: beyond it), the row
+        it ends at, the joint's name and the step [rad].
+    """
+    if len(trajectory.targets) < 2:
+        return 0.0, 0, trajectory.joint_names[0], 0.0
+    steps = np.abs(np.diff(trajectory.targets, axis=0))  # (S, J) [rad]
+    limit = np.full_like(steps, robot.max_speed * trajectory.dt)
+    limit[0] += robot.max_speed / np.asarray(robot.servo_gain, dtype=float)
+    ratio = steps / limit
+    k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    return float(ratio[k, j]), int(k) + 1, trajectory.joint_names[j], float(steps[k, j])
+
+
 def save_trajectory(trajectory: TimedTrajectory, path) -> tuple[Path, Path]:
     """Write a timed trajectory as CSV (any tool) plus a JSON sidecar with its metadata.
 
@@ -443,27 +463,48 @@ def load_trajectory(path) -> TimedTrajectory:
     """
     p = Path(path)
     json_path, csv_path = p.with_suffix(".json"), p.with_suffix(".csv")
-    meta = json.loads(json_path.read_text())
+    try:
+        meta = json.loads(json_path.read_text(encoding="utf-8-sig"))
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise RobotError(f"{json_path}: not a readable JSON file: {e}") from None
+    if not isinstance(meta, dict):
+        raise RobotError(f"{json_path}: not a {FORMAT} file (a JSON {type(meta).__name__})")
     if meta.get("format") != FORMAT or meta.get("format_version") != FORMAT_VERSION:
         raise RobotError(
             f"{json_path}: not a {FORMAT} file of version {FORMAT_VERSION} "
             f"(format {meta.get('format')!r}, version {meta.get('format_version')!r})"
         )
-    with csv_path.open(newline="") as f:
-        rows = list(csv.reader(f))
-    header, body = rows[0], np.array(rows[1:], dtype=float)
-    if header != ["time", "segment", *meta["joint_names"]] or len(body) != meta["n_rows"]:
-        raise RobotError(f"{csv_path}: header or row count differs from {json_path.name}")
-    return TimedTrajectory(
-        time=body[:, 0],
-        targets=body[:, 2:],
-        segment=body[:, 1].astype(int),
-        joint_names=tuple(meta["joint_names"]),
-        path=np.array(meta["path"], dtype=float),
-        vertex_times=np.array(meta["vertex_times"], dtype=float),
-        dt=float(meta["dt"]),
-        config=ExecutionConfig(**meta["config"]),
-    )
+    try:
+        with csv_path.open(newline="", encoding="utf-8-sig") as f:  # a spreadsheet's BOM too
+            rows = [r for r in csv.reader(f) if r]
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise RobotError(f"{csv_path}: cannot read the CSV: {e}") from None
+    if len(rows) < 3:
+        raise RobotError(f"{csv_path}: {max(len(rows) - 1, 0)} data rows; a trajectory has >= 2")
+    try:
+        body = np.array(rows[1:], dtype=float)
+    except ValueError as e:  # a cell that is not a number, or rows of different lengths
+        raise RobotError(f"{csv_path}: not a table of numbers below its header ({e})") from None
+    try:
+        names, header = list(meta["joint_names"]), rows[0]
+        if body.ndim != 2 or header != ["time", "segment", *names] or len(body) != meta["n_rows"]:
+            raise RobotError(f"{csv_path}: header or row count differs from {json_path.name}")
+        if not np.isfinite(body).all():
+            raise RobotError(f"{csv_path}: holds a value that is not a finite number")
+        return TimedTrajectory(
+            time=body[:, 0],
+            targets=body[:, 2:],
+            segment=body[:, 1].astype(int),
+            joint_names=tuple(names),
+            path=np.array(meta["path"], dtype=float),
+            vertex_times=np.array(meta["vertex_times"], dtype=float),
+            dt=float(meta["dt"]),
+            config=ExecutionConfig(**meta["config"]),
+        )
+    except RobotError:
+        raise
+    except (KeyError, TypeError, ValueError) as e:  # a field missing, or the wrong type
+        raise RobotError(f"{csv_path} with {json_path.name}: {type(e).__name__}: {e}") from None
 
 
 __all__ = [
@@ -476,4 +517,5 @@ __all__ = [
     "relative_swing",
     "save_trajectory",
     "load_trajectory",
+    "fastest_target_step",
 ]

@@ -161,3 +161,35 @@ def test_degenerate_step_is_relative_to_the_step_size():
     assert res.metrics.n_degenerate == 0 and res.metrics.tree_size == 6
     assert float(res.vertices[-1, 0]) == pytest.approx(5 * dx, rel=1e-9)
     assert DEGENERATE_RTOL * dx < dx
+
+
+@pytest.mark.parametrize("planner", ["cRRT", "mRRT"])
+def test_a_step_far_larger_than_the_box_still_reaches_the_goal(problem, model, planner):
+    """A step of 1e9 once made every real step "degenerate" (the threshold scaled with it):
+    the tree never grew and nothing said why."""
+    ev = FreeEvaluator()
+    if planner == "cRRT":
+        res = RRT(problem, ev, RRTConfig(step_size=1e9, max_iterations=300, seed=0)).solve()
+    else:
+        cfg = ManifoldRRTConfig(step_size=1e9, max_iterations=300, seed=0)
+        res = ManifoldRRT(problem, ev, model, cfg).solve()
+    assert res.status is PlanStatus.SUCCESS, res.stop_reason
+    assert res.metrics.n_degenerate == 0
+
+
+class Refuses:
+    """Every expansion invalid, for a named reason."""
+
+    def evaluate(self, q_from, q_to):
+        n = len(q_from)
+        return EvaluationResult(torch.zeros(n, dtype=torch.bool), ["blocked"] * n)
+
+
+def test_a_run_that_adds_no_vertex_says_why():
+    res = RRT(line_problem(), Refuses(), RRTConfig(step_size=0.3, max_iterations=40)).solve()
+    assert res.metrics.tree_size == 1 and not res.success
+    assert res.stop_reason == (
+        "no progress: stopped at the iteration limit (40) without adding a vertex; "
+        f"{res.metrics.n_invalid} expansions were invalid (blocked)"
+    )
+

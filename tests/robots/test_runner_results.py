@@ -49,7 +49,8 @@ def test_a_new_set_replaces_the_old_one_whole(tmp_path, monkeypatch, exchange):
     assert files["f0.txt"] == "B" and files["report.md"] == "report B"
     assert read_result_set(out)["run_id"] == "B"
     leftovers = [p.name for p in tmp_path.iterdir() if p.name not in ("out", ".out.work")]
-    assert leftovers == []
+    assert leftovers == [".out.previous"]  # set A, kept whole for recovery
+    assert _contents(tmp_path / ".out.previous")["f3.txt"] == "A"
 
 
 def test_the_records_live_outside_the_set_and_are_copied_in(tmp_path):
@@ -108,7 +109,7 @@ def test_a_kill_while_writing_leaves_the_old_set_untouched(tmp_path):
     rs.abort()
 
 
-def test_a_symlink_planted_in_the_output_folder_is_not_followed(tmp_path):
+def test_a_symlink_planted_in_the_output_folder_is_refused_and_not_followed(tmp_path):
     out = tmp_path / "out"
     _write_set(out, "A")
     outside = tmp_path / "outside"
@@ -119,10 +120,10 @@ def test_a_symlink_planted_in_the_output_folder_is_not_followed(tmp_path):
     (out / "report.md").symlink_to(victim)
     (out / "plots").rename(tmp_path / "plots-moved")
     (out / "plots").symlink_to(outside, target_is_directory=True)
-    _write_set(out, "B")
+    with pytest.raises(OutputDirError, match="'plots', 'report.md'"):
+        _write_set(out, "B")
     assert victim.read_text() == "precious" and sorted(os.listdir(outside)) == ["victim.md"]
-    assert not (out / "report.md").is_symlink() and (out / "report.md").read_text() == "report B"
-    assert not (out / "plots").is_symlink()
+    assert (out / "report.md").is_symlink() and (out / "plots").is_symlink()  # left as found
 
 
 def test_symlinks_in_place_of_the_folders_and_the_records_are_refused(tmp_path):
