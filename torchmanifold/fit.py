@@ -60,8 +60,9 @@ TRAINING_THREADS = 1
 
 MAX_TRAINING_POINTS = 20_000
 """The most points :func:`fit_lsml` trains on. Training memory grows with the neighbour pairs
-(about 11 per point) times the features and restarts: about 1 GB at this size, where 10^6 points
-would need tens of GB. Subsample denser data (every k-th sample of each trajectory)."""
+(about 11 per point) times the features and restarts: 1.3 GB peak at this size (measured on a
+10-D sphere with the default config), where 10^6 points would need tens of GB. Subsample
+denser data (every k-th sample of each trajectory)."""
 
 
 @contextmanager
