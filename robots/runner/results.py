@@ -74,37 +74,51 @@ def _manifest(folder: Path) -> dict[str, Any] | None:
     if not isinstance(doc, dict) or doc.get("format", FORMAT) != FORMAT:
         return None
     files, report = doc.get("files"), doc.get("report")
-    if not (isinstance(files, list) and all(isinstance(f, str) for f in files)):
+    if not isinstance(files, list) or not isinstance(doc.get("run_id"), str):
         return None
-    if not isinstance(report, str) or not isinstance(doc.get("run_id"), str):
+    if not all(_safe_name(f) for f in [*files, report]):  # a tampered list points nowhere else
         return None
     return doc
+
+
+def _safe_name(name: Any) -> bool:
+    """A file name a result set may own: a relative path inside the set, without ``..``."""
+    if not isinstance(name, str) or not name or "\\" in name or "\0" in name:
+        return False
+    p = PurePosixPath(name)
+    return not p.is_absolute() and all(part not in ("..", ".", "") for part in p.parts)
 
 
 def _owned(manifest: dict[str, Any]) -> set[str]:
     return {*manifest["files"], MANIFEST, manifest["report"]}
 
 
-def foreign_entries(folder: str | os.PathLike) -> list[str]:
+def foreign_entries(folder: str | os.PathLike, limit: int | None = None) -> list[str]:
     """What in ``folder`` a result set does not own: every file that its manifest does not list
-    and every symlink (a set never writes one), relative to ``folder``, sorted; all entries if
-    there is no manifest."""
+    and every symlink (a set never writes one), relative to ``folder``, sorted; the top-level
+    entries if there is no manifest. ``limit`` stops the search after that many (a home folder
+    given as ``--out`` is not walked whole)."""
     folder = Path(folder)
     manifest = _manifest(folder)
-    owned = set() if manifest is None else _owned(manifest)
-    foreign = []
+    if manifest is None:
+        with os.scandir(folder) as it:
+            return sorted(e.name for _, e in zip(range(limit or sys.maxsize), it, strict=False))
+    owned = _owned(manifest)
+    foreign: list[str] = []
     for top, dirs, files in os.walk(folder):
         rel = Path(top).relative_to(folder)
         for d in list(dirs):
             if (Path(top) / d).is_symlink():  # os.walk does not descend into links
-                foreign.append(str(rel / d))
+                foreign.append(os.path.normpath(rel / d))
                 dirs.remove(d)
         foreign += [
-            str(rel / f)
+            os.path.normpath(rel / f)
             for f in files
             if (rel / f).as_posix() not in owned or (Path(top) / f).is_symlink()  # never ours
         ]
-    return sorted(os.path.normpath(f) for f in foreign)
+        if limit is not None and len(foreign) >= limit:
+            break
+    return sorted(foreign)[:limit]
 
 
 def check_output_dir(path: str | os.PathLike, *, create: bool = False) -> Path:
@@ -135,14 +149,14 @@ def check_output_dir(path: str | os.PathLike, *, create: bool = False) -> Path:
             f"output folder {out} is inside the installed package {root}; choose one outside it"
         )
     if out.is_dir():
-        foreign = foreign_entries(out)
+        foreign = foreign_entries(out, limit=4)
         if foreign:
             what = "is a result set with files it did not write" if _manifest(out) else (
                 "exists and is not a result set of this project")  # fmt: skip
             shown = ", ".join(repr(f) for f in foreign[:3]) + (", ..." if len(foreign) > 3 else "")
             raise OutputDirError(
-                f"output folder {out} {what} ({len(foreign)}: {shown}); refusing to replace "
-                "them: give a new or empty folder, or an earlier result set"
+                f"output folder {out} {what} ({shown}); refusing to replace them: give a new "
+                "or empty folder, or an earlier result set"
             )
     parent = out.parent
     if parent.exists() and not parent.is_dir():
@@ -289,12 +303,12 @@ class ResultSet:
 
     @staticmethod
     def _check_name(name: str) -> str:
-        p = PurePosixPath(name)
-        if not name or p.is_absolute() or any(part in ("..", ".", "") for part in p.parts):
-            raise RunnerError(f"result file name {name!r} must be a relative path without '..'")
-        if "\\" in name or "\0" in name:
-            raise RunnerError(f"result file name {name!r} has a backslash or NUL")
-        return str(p)
+        if not _safe_name(name):
+            raise RunnerError(
+                f"result file name {name!r} must be a relative path without '..', a backslash "
+                "or NUL"
+            )
+        return str(PurePosixPath(name))
 
     def _check_open(self) -> None:
         if self.committed or self.staging is None:

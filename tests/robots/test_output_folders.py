@@ -37,7 +37,7 @@ def _commit(out: Path, tag: str) -> Path:
 def test_a_folder_of_user_files_is_refused_and_keeps_every_file(tmp_path):
     d = _user_folder(tmp_path)
     before = _snapshot(tmp_path)
-    with pytest.raises(OutputDirError, match="not a result set.*'sub/data.csv', 'thesis.tex'"):
+    with pytest.raises(OutputDirError, match="not a result set.*'sub', 'thesis.tex'"):
         ResultSet(d)
     assert _snapshot(tmp_path) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis"]  # no work folder either
@@ -218,3 +218,25 @@ def test_demos_generate_refuses_to_overwrite_a_file_that_is_not_a_demonstration(
     assert main(["demos", "generate", "--only", "step", "--out", str(tmp_path)]) == 2
     assert "not a demonstration file" in capsys.readouterr().err
     assert (tmp_path / "step.json").read_text() == '{"my": "step"}'
+
+
+def test_a_tampered_manifest_cannot_point_outside_its_folder(tmp_path):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    out = _commit(tmp_path / "out", "A")
+    manifest = json.loads((out / "result_set.json").read_text())
+    manifest["files"].append("../victim.txt")
+    (out / "result_set.json").write_text(json.dumps(manifest))
+    with pytest.raises(OutputDirError, match="not a result set"):
+        ResultSet(out)
+    previous = tmp_path / ".out.previous"
+    out.rename(previous)  # as if it were the previous set at the next commit
+    _commit(tmp_path / "out", "B")
+    _commit(tmp_path / "out", "C")
+    assert victim.read_text() == "precious"
+
+
+def test_a_home_folder_is_not_walked_whole(tmp_path):
+    for i in range(50):
+        (tmp_path / f"f{i}").write_text("x")
+    assert len(foreign_entries(tmp_path, limit=4)) == 4
