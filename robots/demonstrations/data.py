@@ -221,27 +221,36 @@ def _encode(x: Any, indent: int = 0) -> str:
     return json.dumps(x, allow_nan=False)
 
 
-def dumps(demos: Demonstrations) -> str:
-    """The canonical text of a demonstration file (validated first)."""
+def dumps(demos: Demonstrations, joint_names: Sequence[str] | None = None) -> str:
+    """The canonical text of a demonstration file (validated first; ``joint_names``: the
+    expected column order, default the KHR-2HV's 10 planning joints)."""
     doc = demos.to_json()
-    _validate(doc, None, None)
+    _validate(doc, None, joint_names)
     try:
         return _encode(doc) + "\n"
     except (TypeError, ValueError) as e:  # non-JSON or non-finite metadata
         raise DemonstrationFormatError(None, "metadata", f"not JSON-serialisable: {e}") from e
 
 
-def save(demos: Demonstrations, path: str | os.PathLike) -> Path:
+def save(
+    demos: Demonstrations, path: str | os.PathLike, joint_names: Sequence[str] | None = None
+) -> Path:
     """Write a demonstration file atomically, in the canonical layout of format version 2.
 
     Floats are written in shortest round-trip form, so reloading is exact and a loaded file
     saves to the same bytes.
 
+    Args:
+        demos: the demonstrations.
+        path: the file.
+        joint_names: the expected column order (another robot's joints); default the
+            KHR-2HV's 10 planning joints.
+
     Raises:
         DemonstrationFormatError: the demonstrations would not make a valid file.
     """
     path = Path(path)
-    text = dumps(demos)
+    text = dumps(demos, joint_names)
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return path
