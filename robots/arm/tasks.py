@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from ..exceptions import RobotError
@@ -248,13 +249,17 @@ def violation(arm: Arm, t: ArmTask, path, resolution: float = 0.02) -> Violation
     q = densify(path, resolution)
     pos, rot = arm.tool_pose(q)
     if t.constraint == "upright":
-        down = -rot[:, 2, 2]  # the tool axis' component along -z
-        tilt = np.degrees(np.arccos(np.clip(down, -1.0, 1.0)))
+        axis = rot[:, :, 2]  # (N, 3) the tool axis; atan2 keeps small angles exact
+        tilt = np.degrees(np.arctan2(np.hypot(axis[:, 0], axis[:, 1]), -axis[:, 2]))
         return Violation({"tilt_deg": tilt}, "tilt_deg")
     r0 = tool_rotation(arm)
-    rel = np.einsum("ji,njk->nik", r0, rot)  # r0^T r
-    cos = (np.trace(rel, axis1=1, axis2=2) - 1.0) / 2.0
-    orient = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    rel = np.einsum("ji,njk->nik", r0, rot)  # (N, 3, 3) r0^T r
+    orient = np.empty(len(rel))
+    quat = np.empty(4)
+    for k, r in enumerate(rel):
+        mujoco.mju_mat2Quat(quat, r.ravel())
+        orient[k] = 2.0 * np.arctan2(np.linalg.norm(quat[1:]), abs(quat[0]))
+    orient = np.degrees(orient)
     height = 1e3 * np.abs(pos[:, 2] - (table_top(arm) + t.height))
     return Violation({"height_mm": height, "orientation_deg": orient}, "height_mm")
 

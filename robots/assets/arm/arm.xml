@@ -55,13 +55,13 @@
     <exclude body1="link0" body2="link1"/>
   </contact>
   <actuator>
-    <position name="actuator1" joint="joint1" kp="4500" kv="450" forcerange="-87 87"/>
-    <position name="actuator2" joint="joint2" kp="4500" kv="450" forcerange="-87 87"/>
-    <position name="actuator3" joint="joint3" kp="4500" kv="450" forcerange="-87 87"/>
-    <position name="actuator4" joint="joint4" kp="4500" kv="450" forcerange="-87 87"/>
-    <position name="actuator5" joint="joint5" kp="2000" kv="200" forcerange="-12 12"/>
-    <position name="actuator6" joint="joint6" kp="2000" kv="200" forcerange="-12 12"/>
-    <position name="actuator7" joint="joint7" kp="2000" kv="200" forcerange="-12 12"/>
+    <position name="actuator1" class="arm" joint="joint1" kp="4500" kv="450" forcerange="-87 87"/>
+    <position name="actuator2" class="arm" joint="joint2" kp="4500" kv="450" forcerange="-87 87"/>
+    <position name="actuator3" class="arm" joint="joint3" kp="4500" kv="450" forcerange="-87 87"/>
+    <position name="actuator4" class="arm" joint="joint4" kp="4500" kv="450" forcerange="-87 87"/>
+    <position name="actuator5" class="arm" joint="joint5" kp="2000" kv="200" forcerange="-12 12"/>
+    <position name="actuator6" class="arm" joint="joint6" kp="2000" kv="200" forcerange="-12 12"/>
+    <position name="actuator7" class="arm" joint="joint7" kp="2000" kv="200" forcerange="-12 12"/>
   </actuator>
   <keyframe>
     <key name="home" qpos="0.0 -0.785 0.0 -2.356 0.0 1.571 0.785" ctrl="0.0 -0.785 0.0 -2.356 0.0 1.571 0.785"/>

@@ -51,8 +51,8 @@ MASS = (4.97, 2.7, 3.23, 3.59, 1.23, 1.67, 0.9)  # link 7: 0.9 + the tool 0.3
 SERVO = ((4500, 450, 87),) * 4 + ((2000, 200, 12),) * 3
 
 # collision capsules per link in its DH frame: (name suffix, fromto (6), radius [m]); the first
-# carries the link's mass. The shapes leave a gap at every joint so that no two links touch in
-# the home pose or when a single joint moves within its limits (tests/robots/test_arm.py).
+# carries the link's mass. The shapes leave a gap at every joint, so that links two apart only
+# touch where the real arm folds onto itself (tests/robots/test_arm.py: none at home).
 CAPSULES = (
     (("", (0, 0, -0.19, 0, 0, -0.01), 0.06),),  # link1: the column above the base
     (("", (0, 0, 0, 0, -0.19, 0), 0.06),),  # link2: lower upper arm (along -y of its frame)
@@ -118,7 +118,7 @@ def model_xml() -> str:
     for i in reversed(range(7)):
         inner = link(i, inner, "      " + "  " * i)
     acts = "".join(
-        f'    <position name="actuator{n}" joint="joint{n}" kp="{kp}" kv="{kv}" '
+        f'    <position name="actuator{n}" class="arm" joint="joint{n}" kp="{kp}" kv="{kv}" '
         f'forcerange="{-t} {t}"/>\n'
         for n, (kp, kv, t) in zip(range(1, 8), SERVO, strict=True)
     )

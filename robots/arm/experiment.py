@@ -1,0 +1,220 @@
+"""Plan the arm's tasks with cRRT and mRRT through the experiments' trial core, and measure each
+path against the task's true constraint."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from planners import neighbour_step_size
+from torchmanifold import LSMLConfig
+
+from ..exceptions import RobotError
+from ..experiments.cache import load_or_train
+from ..experiments.trial import PlannerSettings, TaskSetup, run_trial, sampling_box
+from .demonstrations import evaluator_for, load_demonstrations
+from .evaluation import ArmEvaluator
+from .robot import Arm
+from .tasks import task, violation
+
+LSML = LSMLConfig(manifold_dim=2)
+"""The arm's training settings: d = 2. Each task's demonstrations are 1-D strokes on a plane
+at a fixed tool orientation, inner and outer loops around the obstacle, and the tool IK fixes
+the arm's one redundant joint; together they sample the 2-D sheet of configurations that put
+the tool on that plane, which is what LSML can learn from them (the true constraint's manifold
+is 5-D for carry and 3-D for wipe, but the demonstrations do not span it)."""
+
+
+@dataclass(frozen=True)
+class ArmSetup:
+    """What every trial of one arm task and query shares.
+
+    Attributes:
+        setup: the trial core's :class:`~robots.experiments.trial.TaskSetup` (start and goal:
+            the query's configurations; the sampling box from the demonstrations).
+        query: the query's label.
+        demo_violation: {quantity: {"max", "mean"}} over every demonstration sample.
+    """
+
+    setup: TaskSetup
+    query: str
+    demo_violation: dict[str, dict[str, float]]
+
+
+def prepare(
+    arm: Arm,
+    name: str,
+    cache_dir: str | os.PathLike,
+    query: int = 0,
+    lsml: LSMLConfig = LSML,
+    bound_margin: float = 0.5,
+    bound_floor: float = 0.1,
+) -> ArmSetup:
+    """Train the task's manifold on its shipped demonstrations (or load it from the cache) and
+    set up one of its queries.
+
+    Args:
+        arm: the arm.
+        name: "carry" or "wipe".
+        cache_dir: the model cache folder.
+        query: index into the task's queries.
+        lsml: training settings.
+        bound_margin, bound_floor: the sampling box, as in
+            :func:`robots.experiments.trial.sampling_box`.
+
+    Raises:
+        RobotError: a bad query index.
+    """
+    t = task(name)
+    demos = load_demonstrations(name)
+    queries = demos.metadata["queries"]
+    if isinstance(query, bool) or not isinstance(query, int) or not 0 <= query < len(queries):
+        raise RobotError(f"query must be an index in [0, {len(queries)}); got {query!r}")
+    qu = queries[query]
+    arrays = [np.asarray(a, dtype=np.float64) for a in demos.trajectories]
+    trajs = [torch.tensor(a) for a in arrays]
+    model, training, path = load_or_train(cache_dir, f"arm-{name}", trajs, lsml)
+    dx = neighbour_step_size(model, trajs)
+    lower, upper = sampling_box(arrays, arm, bound_margin, bound_floor)
+    start, goal = np.asarray(qu["start"]), np.asarray(qu["goal"])
+    setup = TaskSetup(
+        task=name,
+        source=None,
+        checkpoint=str(path),
+        step_size=float(dx),
+        start=start,
+        goal=goal,
+        lower=np.minimum(lower, np.minimum(start, goal)),
+        upper=np.maximum(upper, np.maximum(start, goal)),
+        training=training,
+    )
+    demo_v = violation(arm, t, np.concatenate(arrays), np.inf).summary()
+    return ArmSetup(setup, qu["label"], demo_v)
+
+
+def trial(
+    arm: Arm,
+    s: ArmSetup,
+    planner: str,
+    seed: int,
+    settings: PlannerSettings | None = None,
+    evaluator: ArmEvaluator | None = None,
+    models: dict | None = None,
+) -> dict:
+    """One planning run (:func:`robots.experiments.trial.run_trial`) with the task's evaluator,
+    its record extended by the path's true constraint violation.
+
+    Returns:
+        The trial record plus ``query`` and ``violation`` ({quantity: {"max", "mean"}} along
+        the path at the evaluator's resolution; None when no path was found).
+    """
+    t = task(s.setup.task)
+    ev = evaluator or evaluator_for(arm, t)
+    rec = run_trial(s.setup, planner, seed, settings, robot=arm, evaluator=ev, models=models)
+    v = None
+    if rec["success"]:
+        v = violation(arm, t, np.asarray(rec["path"]), ev.config.resolution).summary()
+    return {**rec, "query": s.query, "violation": v}
+
+
+def measure(
+    arm: Arm,
+    names: tuple[str, ...],
+    seeds: range,
+    cache_dir: str | os.PathLike,
+    queries: tuple[int, ...] | None = None,
+    planners: tuple[str, ...] = ("cRRT", "mRRT"),
+    settings: PlannerSettings | None = None,
+) -> tuple[list[dict], dict[str, ArmSetup]]:
+    """Every (task, query, planner, seed) trial.
+
+    Args:
+        arm: the arm.
+        names: the tasks.
+        seeds: the planners' seeds.
+        cache_dir: the model cache.
+        queries: query indices (default all of each task's).
+        planners: planner names of the experiments' registry.
+        settings: planner settings (default Table 1's).
+
+    Returns:
+        The trial records (:func:`trial`, plus ``vertex_violation``: the same measure at the
+        path's vertices only, without the straight edges between them) and the setups by
+        "<task>/<query index>".
+    """
+    records, setups, models = [], {}, {}
+    for name in names:
+        t = task(name)
+        ev = evaluator_for(arm, t)
+        for qi in range(len(t.queries)) if queries is None else queries:
+            s = prepare(arm, name, cache_dir, qi)
+            setups[f"{name}/{qi}"] = s
+            for planner in planners:
+                for seed in seeds:
+                    rec = trial(arm, s, planner, seed, settings, ev, models)
+                    rec["query_index"] = qi
+                    rec["vertex_violation"] = (
+                        violation(arm, t, np.asarray(rec["path"]), np.inf).summary()
+                        if rec["success"]
+                        else None
+                    )
+                    records.append(rec)
+    return records, setups
+
+
+def summarise(records: list[dict], setups: dict[str, ArmSetup]) -> list[dict]:
+    """One row per (task, planner): success, samples, invalid samples, planning time, and the
+    primary constraint violation along the paths against the demonstrations' own.
+
+    Returns:
+        Rows with ``task``, ``planner``, ``runs``, ``success``, ``samples`` and ``invalid``
+        (means over all runs), ``time_s`` (mean planning time), ``quantity``,
+        ``demo_max``/``demo_mean`` (the demonstrations'), ``max`` (largest along any found
+        path), ``median_max`` (median over paths of each path's largest), ``mean`` (mean over
+        paths of each path's mean), ``vertex_max`` (largest at the paths' vertices), ``ratio``
+        (max / demo_max) and ``within_3x`` (fraction of paths whose largest is within 3x the
+        demonstrations' largest); and for a task with a second quantity the same as
+        ``<quantity>_max`` / ``<quantity>_mean``.
+    """
+    rows = []
+    keys = sorted({(r["task"], r["planner"]) for r in records}, key=lambda k: (k[0], k[1]))
+    for name, planner in keys:
+        rs = [r for r in records if r["task"] == name and r["planner"] == planner]
+        demo = next(s for k, s in setups.items() if k.startswith(f"{name}/")).demo_violation
+        quantities = list(demo)
+        primary = quantities[0]
+        ok = [r for r in rs if r["success"]]
+        row = {
+            "task": name,
+            "planner": planner,
+            "runs": len(rs),
+            "success": len(ok) / len(rs),
+            "samples": float(np.mean([r["n_samples"] for r in rs])),
+            "invalid": float(np.mean([r["n_invalid"] for r in rs])),
+            "time_s": float(np.mean([r["planning_time_s"] for r in rs])),
+            "quantity": primary,
+            "demo_max": demo[primary]["max"],
+            "demo_mean": demo[primary]["mean"],
+        }
+        if ok:
+            maxes = np.array([r["violation"][primary]["max"] for r in ok])
+            row.update(
+                max=float(maxes.max()),
+                median_max=float(np.median(maxes)),
+                mean=float(np.mean([r["violation"][primary]["mean"] for r in ok])),
+                vertex_max=float(max(r["vertex_violation"][primary]["max"] for r in ok)),
+                ratio=float(maxes.max() / demo[primary]["max"]),
+                within_3x=float(np.mean(maxes <= 3 * demo[primary]["max"])),
+            )
+            for q in quantities[1:]:
+                row[f"{q}_max"] = float(max(r["violation"][q]["max"] for r in ok))
+                row[f"{q}_mean"] = float(np.mean([r["violation"][q]["mean"] for r in ok]))
+                row[f"{q}_demo_max"] = demo[q]["max"]
+        rows.append(row)
+    return rows
+
+
+__all__ = ["LSML", "ArmSetup", "prepare", "trial", "measure", "summarise"]
