@@ -23,9 +23,10 @@ class ArmEvaluatorConfig:
     Attributes:
         resolution: the largest joint step between consecutive checked configurations of an
             edge [rad]; an edge of largest joint change L is checked at ceil(L / resolution) + 1
-            evenly spaced configurations, both ends included. 0.02 rad moves a point 0.855 m
-            from a joint axis (the arm's reach) by at most 17 mm between checks, less than the
-            thinnest link's radius (40 mm), so no link passes through another unseen.
+            evenly spaced configurations, both ends included. Between checks a point moves at
+            most sum_i r_i |dq_i| (r_i its distance from joint i's axis): 17 mm per joint at
+            the arm's reach (0.855 m), less than the thinnest link's radius (40 mm) when one
+            joint dominates the edge, but not a guarantee when all seven move together.
         allowed_contacts: geom name pairs that may touch (the wipe task's ("pad", "table")).
         allowed_depth: an allowed pair penetrating deeper than this is a collision all the
             same [m].
