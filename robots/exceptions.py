@@ -11,3 +11,8 @@ class InvalidConfigurationError(RobotError, ValueError):
 
 class RenderError(RobotError, RuntimeError):
     """Headless rendering is unavailable (no EGL/OSMesa)."""
+
+
+class ViewerError(RobotError):
+    """The viewer cannot do what was asked: a bad setting, a port in use, a file it cannot
+    open, or viser missing."""

@@ -9,6 +9,7 @@ Subcommands (each has ``--help``)::
     mrrt table1                              the paper's Table 1 (also ``mrrt-table1``)
     mrrt goals                               the novel-goals generalisation experiment
     mrrt sweep                               a grid of planner settings
+    mrrt view [TASK]                         the browser viewer (the [viewer] extra)
 
 Bad arguments are caught before any work starts: exit status 2 and one line on stderr. A run
 that fails for a reason other than its arguments (a planner that finds no path, a motion that
@@ -42,12 +43,17 @@ from . import cli_common as cc
 PATH_FORMAT = "manifold-rrt.path"
 PATH_FORMAT_VERSION = 1
 FIT_FORMAT = "mrrt.fit/1"
-LAZY = {"goals": "robots.experiments.goals", "sweep": "robots.experiments.sweep"}
+LAZY = {
+    "goals": "robots.experiments.goals",
+    "sweep": "robots.experiments.sweep",
+    "view": "robots.viewer.cli",
+}
 LAZY_HELP = {
     "goals": "the generalisation experiment: plan to held-out task-space targets",
     "sweep": "a grid of planner settings over tasks, on the sweep runner",
+    "view": "a local web page: watch executed motions and trees, drag a target to plan",
 }
-SUBCOMMANDS = ("demos", "fit", "plan", "execute", "table1", "goals", "sweep")
+SUBCOMMANDS = ("demos", "fit", "plan", "execute", "table1", "goals", "sweep", "view")
 DEMOS_COMMANDS = ("generate", "check", "plot", "import")
 
 
@@ -948,8 +954,8 @@ def build_parser(command: str | None = None) -> Parser:
     _add_table1_arguments(t)
     t.set_defaults(handler=_table1)
 
-    # goals, sweep: their own modules, imported only when asked for
-    for name in ("goals", "sweep"):
+    # goals, sweep, view: their own modules, imported only when asked for
+    for name in LAZY:
         if name == command:
             mod = _lazy_module(name)
             s = sub.add_parser(name, help=LAZY_HELP[name], description=mod.__doc__)

@@ -1,0 +1,38 @@
+"""The browser viewer of ``mrrt view`` (the ``[viewer]`` extra: viser): a robot's MJCF geoms
+in 3-D, executed motions played from the physics, the planning tree in a learned manifold's
+chart, and a draggable target that plans and executes a new motion on release.
+
+Names are imported on first use, so ``mrrt view --help`` loads neither torch, MuJoCo nor viser;
+starting a :class:`Viewer` needs viser. Nothing here names a particular robot: it works on any
+:class:`robots.sim.Robot` whose spec has two feet.
+"""
+
+import importlib
+
+_NAMES = {
+    "Viewer": "viewer",
+    "Motion": "viewer",
+    "check_port_free": "viewer",
+    "ViewerConfig": "config",
+    "ReleaseOutcome": "config",
+    "PLANNER_NAMES": "config",
+    "Opened": "files",
+    "RobotGeoms": "geoms",
+    "ChartView": "tree",
+    "Expansions": "tree",
+    "RecordingEvaluator": "tree",
+    "HeadlessBrowser": "browser",
+    "BrowserUnavailable": "browser",
+}
+
+__all__ = sorted(_NAMES)
+
+
+def __getattr__(name: str):
+    if name not in _NAMES:
+        raise AttributeError(f"module 'robots.viewer' has no attribute {name!r}")
+    return getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+
+
+def __dir__() -> list[str]:
+    return __all__

@@ -1,0 +1,783 @@
+"""The viewer: a local web page (viser) that plays executed motions, draws the planning tree in
+the manifold's chart, and plans a new motion when the target is dragged and released."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import queue
+import socket
+import threading
+import time
+from concurrent.futures import Future
+
+import mujoco
+import numpy as np
+import torch
+
+from ..exceptions import RobotError, ViewerError
+from ..sim import Robot, RolloutConfig, RolloutEvaluator, execute, execute_trajectory
+from ..sim.support import Support
+from . import files
+from .config import ReleaseOutcome, ViewerConfig
+from .geoms import RobotGeoms
+from .tree import ChartView, RecordingEvaluator
+
+CAMERA_POSITION = (0.27, -0.78, 0.36)
+CAMERA_LOOK_AT = (0.27, 0.0, 0.15)
+CHART_POSITION = (0.52, 0.0, 0.2)
+CHART_WXYZ = (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0)
+"""The chart's plane is the world's x-z plane beside the robot, facing the camera (-y)."""
+JOIN_TIMEOUT_S = 10.0
+"""How long :meth:`Viewer.stop` waits for a job in progress (a plan is cancelled at once)."""
+
+
+def _import_viser():
+    try:
+        import viser
+    except ModuleNotFoundError:
+        raise ViewerError(
+            "the viewer needs viser: pip install 'manifold-rrt[viewer]' (scripts/bootstrap.sh "
+            "installs it)"
+        ) from None
+    return viser
+
+
+def check_port_free(host: str, port: int) -> None:
+    """Raise :class:`ViewerError` if ``port`` cannot be bound on ``host`` (0: always free)."""
+    if port == 0:
+        return
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except socket.gaierror as e:
+        raise ViewerError(f"host {host!r} is not an address of this machine ({e})") from None
+    fam, _, _, _, addr = infos[0]
+    with socket.socket(fam, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server binds
+        try:
+            s.bind(addr)
+        except OSError as e:
+            raise ViewerError(
+                f"port {port} on {host} is in use ({e.strerror}); pass another --port, or 0 "
+                "for any free one"
+            ) from None
+
+
+class _Cancelled(Exception):
+    pass
+
+
+class _CancellableEvaluator(RecordingEvaluator):
+    """A recording evaluator that refuses every expansion once the viewer stops, so that a
+    planner in progress runs out of its iterations at once."""
+
+    def __init__(self, evaluator, stopping: threading.Event) -> None:
+        super().__init__(evaluator)
+        self._stopping = stopping
+
+    def evaluate(self, q_from, q_to):
+        if self._stopping.is_set():
+            raise _Cancelled("the viewer stopped")
+        return super().evaluate(q_from, q_to)
+
+
+class Motion:
+    """An executed motion as the page plays it.
+
+    Attributes:
+        label: what it is (a plan, a file, a demonstration).
+        result: the :class:`robots.ExecutionResult` (its ``qpos`` are the physics' states).
+        time: (S + 1,) time of each state [s].
+        poses: (S + 1, nbody, 7) body poses of each state (mj_forward).
+        path: (T, dim) the executed vertices [rad].
+        vertex_times: (T,) when each vertex is commanded [s].
+        target: (3,) the swing-sole target of the foot error [m], or None.
+    """
+
+    def __init__(self, label: str, result, geoms: RobotGeoms, target=None) -> None:
+        self.label, self.result = label, result
+        traj = result.trajectory
+        self.time = np.asarray(traj.time, dtype=float)
+        self.poses = geoms.poses(result.qpos)
+        self.path = np.asarray(traj.path, dtype=float)
+        self.vertex_times = np.asarray(traj.vertex_times, dtype=float)
+        self.target = None if target is None else np.asarray(target, dtype=float)
+
+    @property
+    def duration(self) -> float:
+        return float(self.time[-1])
+
+    def index(self, t: float) -> int:
+        """The state at time t [s] (the last one at or before it)."""
+        return int(np.clip(np.searchsorted(self.time, t, side="right") - 1, 0, len(self.time) - 1))
+
+    def vertex(self, t: float) -> int:
+        """The path vertex nearest in commanded time to t [s]."""
+        return int(np.argmin(np.abs(self.vertex_times - t)))
+
+    def verdict(self) -> str:
+        """Markdown: the verdict, the first failing segment and the physical foot error."""
+        r = self.result
+        n = r.trajectory.n_segments
+        lines = [f"**{self.label}**", ""]
+        if r.valid:
+            lines.append("Verdict: **executes** (every check passes)")
+        else:
+            lines.append(f"Verdict: **fails: {r.reason}**")
+            if r.failed_segment is not None:
+                lines.append(
+                    f"First failing segment: **{r.failed_segment}** of {n} "
+                    f"(vertex {r.failed_segment} -> {r.failed_segment + 1}), by t = "
+                    f"{r.failed_time:.2f} s"
+                )
+        err = r.task_error_mm
+        lines.append(
+            "Physical foot error: " + ("n/a (no target)" if err is None else f"**{err:.1f} mm**")
+        )
+        lines.append(
+            f"End support: {r.end_support}; max tilt {r.max_tilt_deg:.1f} deg; "
+            f"{n} segments, {self.duration:.2f} s"
+        )
+        return "  \n".join(lines)
+
+
+class _Worker:
+    """One daemon thread that runs the viewer's jobs in order (load, plan, open)."""
+
+    def __init__(self, lock: threading.Lock) -> None:
+        self._lock = lock
+        self._q: queue.Queue = queue.Queue()
+        self.busy = threading.Event()
+        self.thread = threading.Thread(target=self._run, name="mrrt-view-worker", daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        while True:
+            item = self._q.get()
+            if item is None:
+                return
+            fut, fn, args = item
+            if not fut.set_running_or_notify_cancel():
+                continue
+            self.busy.set()
+            try:
+                with self._lock:
+                    fut.set_result(fn(*args))
+            except BaseException as e:  # noqa: BLE001  (handed to the caller)
+                fut.set_exception(e)
+            finally:
+                self.busy.clear()
+
+    def pending(self) -> bool:
+        return not self._q.empty() or self.busy.is_set()
+
+    def submit(self, fn, *args) -> Future:
+        fut: Future = Future()
+        self._q.put((fut, fn, args))
+        return fut
+
+    def stop(self, timeout: float) -> bool:
+        self._q.put(None)
+        self.thread.join(timeout)
+        return not self.thread.is_alive()
+
+
+class Viewer:
+    """A local web page that shows a task's robot, plays executed motions from the physics,
+    draws the planning tree in the learned manifold's chart and plans on a target release.
+
+    The page (viser) shows: the robot drawn from its MJCF geoms; the current motion with
+    play/pause, a timeline scrubber and a speed slider, its verdict, first failing segment
+    and physical foot error; the chart with the demonstrations, the tree, the path, the
+    invalid samples by reason and the path vertex under the scrubber; a draggable target at
+    the swing foot. Releasing the target solves the task-space goal on the manifold
+    (:func:`robots.solve_task_goal`), plans with the chosen planner and seed
+    (:func:`robots.experiments.run_trial`), executes the path (:func:`robots.execute`) and
+    shows it; "unreachable" and "unstable" goals are shown as such.
+
+    Every action of the page is a method here (:meth:`open_path`, :meth:`set_time`,
+    :meth:`release_target`, :meth:`play`, :meth:`pause`), so tests and notebooks can drive it.
+    Work runs on one worker thread; :meth:`stop` ends it, the playback thread and the server.
+
+    Args:
+        task: a shipped task's name ("step"), a demonstration file or a ``Task``; None: none
+            yet (:meth:`load` one).
+        config: the settings (default ``ViewerConfig()``).
+        robot: the task's robot (default ``robots.load()``).
+        wait: load the task in this thread before returning (its manifold trained or read
+            from the cache); False: on the worker thread, while the page already answers.
+
+    Raises:
+        ViewerError: viser is missing, the port is in use, or a bad setting.
+        RobotError: a bad task (before the server starts).
+    """
+
+    def __init__(self, task=None, config: ViewerConfig | None = None, *,
+                 robot: Robot | None = None, wait: bool = True) -> None:  # fmt: skip
+        from ..demonstrations import as_task
+
+        cfg = config or ViewerConfig()
+        if not isinstance(cfg, ViewerConfig):
+            raise ViewerError(f"config must be a ViewerConfig; got {type(cfg).__name__}")
+        self.config = cfg
+        if task is not None:
+            as_task(task)  # a bad task fails here, before any work
+        viser = _import_viser()
+        check_port_free(cfg.host, cfg.port)
+        if robot is None:
+            from .. import load
+
+            robot = load()
+        self.robot = robot
+        self._stopping = threading.Event()
+        self._lock = threading.RLock()  # the motion, the time and the scene's playback state
+        self._stopped = False
+        self.motion: Motion | None = None
+        self.outcome: ReleaseOutcome | None = None
+        self.opened: files.Opened | None = None
+        self.setup = self.model = self.chart = None
+        self._t = 0.0
+        self._playing = False
+        self._speed = float(cfg.speed)
+        self._evaluator = RolloutEvaluator(robot, RolloutConfig(nthread=1))
+        with contextlib.redirect_stdout(io.StringIO()):  # viser's banner: we print our URL
+            self.server = viser.ViserServer(host=cfg.host, port=cfg.port, verbose=False)
+        try:
+            self.port = int(self.server.get_port())
+            if cfg.port and self.port != cfg.port:
+                raise ViewerError(f"port {cfg.port} on {cfg.host} was taken while starting")
+            self._build_page()
+        except BaseException:
+            self._close_server()
+            self._evaluator.close()
+            raise
+        self._job_lock = threading.Lock()  # one job at a time: a load, a plan or a file
+        self._loading: Future = Future()
+        self._worker = _Worker(self._job_lock)
+        self._player = threading.Thread(target=self._play_loop, name="mrrt-view-play",
+                                        daemon=True)  # fmt: skip
+        self._player.start()
+        if task is not None and wait:
+            self.load(task)
+        elif task is not None:
+            self._loading = self._worker.submit(self._load, task)
+
+    # ------------------------------------------------------------------ life cycle
+
+    @property
+    def url(self) -> str:
+        """The page's address."""
+        host = self.config.host
+        host = f"[{host}]" if ":" in host else host
+        return f"http://{host}:{self.port}/"
+
+    def load(self, task) -> None:
+        """Load a task in this thread (Ctrl-C interrupts a training): train its manifold or
+        read it from the cache, build the chart, and show its first demonstration executed.
+
+        Raises:
+            RobotError: a bad task or demonstration file.
+        """
+        self._check_running()
+        with self._job_lock:
+            fut: Future = Future()
+            self._loading = fut
+            try:
+                fut.set_result(self._load(task))
+            except BaseException as e:
+                fut.set_exception(e)
+                raise
+
+    def wait_ready(self, timeout: float | None = None) -> None:
+        """Block until the task is loaded; re-raise what loading raised.
+
+        Raises:
+            ViewerError: no task was given.
+        """
+        if self.setup is None and not self._loading.running() and not self._loading.done():
+            if not self._worker.pending():
+                raise ViewerError("no task is loaded: give one, or call load(task)")
+        self._loading.result(timeout)
+
+    @property
+    def ready(self) -> bool:
+        return self._loading.done() and self._loading.exception() is None
+
+    def stop(self) -> None:
+        """Stop the playback, the work in progress (a plan is cancelled) and the server; close
+        the evaluator. Idempotent."""
+        with self._lock:
+            if self._stopped:
+                return
+            self._stopped = True
+        self._stopping.set()
+        self._player.join(JOIN_TIMEOUT_S)
+        done = self._worker.stop(JOIN_TIMEOUT_S)
+        self._close_server()
+        if done:
+            self._evaluator.close()
+
+    def _close_server(self) -> None:
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.server.stop()
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):
+            if not self._stopped:
+                self.stop()
+
+    def _check_running(self) -> None:
+        if self._stopped:
+            raise ViewerError("the viewer is stopped")
+
+    # ------------------------------------------------------------------ the page
+
+    def _build_page(self) -> None:
+        s, g = self.server, self.server.gui
+        s.scene.set_up_direction("+z")
+        s.initial_camera.position = CAMERA_POSITION
+        s.initial_camera.look_at = CAMERA_LOOK_AT
+        s.scene.add_light_directional("/sun", intensity=1.5, position=(1, -2, 3))
+        self.geoms = RobotGeoms(s.scene, self.robot)
+        self.target = s.scene.add_transform_controls(
+            "/target", scale=0.12, disable_rotations=True, depth_test=False, visible=False
+        )
+        self._target_label = s.scene.add_label("/target/label", "", position=(0, 0, 0.03))
+        self.reached = s.scene.add_icosphere("/reached", radius=0.007, color=(44, 160, 44),
+                                             visible=False)  # fmt: skip
+        self._title = g.add_markdown("### mrrt view")
+        self._status = g.add_markdown("Loading the task...")
+        with g.add_folder("Motion"):
+            self._play_button = g.add_button("Play")
+            self._time = g.add_slider("time [s]", 0.0, 1.0, 0.005, 0.0)
+            self._speed_slider = g.add_slider("speed", 0.05, 2.0, 0.05, self._speed)
+            self._verdict = g.add_markdown("")
+        with g.add_folder("Target and planner"):
+            g.add_markdown("Drag the gizmo at the swing foot and release it to plan there.")
+            self._planner = g.add_dropdown("planner", ("mRRT", "cRRT"),
+                                           initial_value=self.config.planner)
+            self._seed = g.add_number("seed", self.config.seed, min=0, step=1)
+            self._release = g.add_markdown("")
+        with g.add_folder("Chart"):
+            self._legend = g.add_html("")
+        with g.add_folder("Open a file"):
+            self._file = g.add_text("path", "")
+            self._open_button = g.add_button("Open")
+            self._records = g.add_dropdown("record", ("-",), initial_value="-", visible=False)
+
+        @self._play_button.on_click
+        def _(_) -> None:
+            self.pause() if self._playing else self.play()
+
+        @self._time.on_update
+        def _(e) -> None:
+            if e.client is not None:  # a user's scrub (the server's own sets come back too)
+                self.pause()
+                self.set_time(self._time.value)
+
+        @self._speed_slider.on_update
+        def _(e) -> None:
+            self._speed = float(self._speed_slider.value)
+
+        @self.target.on_update
+        def _(e) -> None:
+            if e.phase == "end" and e.client is not None:
+                self._worker.submit(self._release_job, self._target_from_world(), True)
+
+        @self._open_button.on_click
+        def _(_) -> None:
+            self._worker.submit(self._open_job, self._file.value, None, True)
+
+        @self._records.on_update
+        def _(e) -> None:
+            if e.client is not None and self.opened is not None and self._records.value != "-":
+                i = int(self._records.value.split(":")[0])
+                self._worker.submit(self._open_job, None, i, True)
+
+    def _say(self, text: str) -> None:
+        self._status.content = text
+
+    # ------------------------------------------------------------------ loading
+
+    def _load(self, task) -> None:
+        import torchmanifold
+        from torchmanifold import Chart
+
+        from ..demonstrations import as_task
+        from ..experiments.trial import prepare_task, swing_position
+        from ..sim import Kinematics
+
+        t = as_task(task)
+        self._say(f"Loading **{t.name}**: its manifold from the cache in "
+                  f"{self.config.cache_dir}, or training it...")  # fmt: skip
+        setup = prepare_task(t, self.config.cache_dir, lsml=self.config.lsml, robot=self.robot)
+        model = torchmanifold.load(setup.checkpoint)
+        sel = setup.trajectories or range(len(t.demonstrations.trajectories))
+        trajs = [np.asarray(t.demonstrations.trajectories[i], dtype=float) for i in sel]
+        chart = Chart(model, [torch.tensor(q) for q in trajs])
+        with self._lock:
+            if self.chart is not None:
+                self.chart.frame.remove()
+            self.task, self.setup, self.model, self._models = t, setup, model, {}
+            self._models[setup.checkpoint] = model
+            self.kinematics = Kinematics(self.robot)
+            self.chart = ChartView(self.server.scene, chart, trajs, "/chart", CHART_POSITION,
+                                   CHART_WXYZ, self.config.chart_size)  # fmt: skip
+        self._title.content = (
+            f"### mrrt view: {t.name}\nmanifold d = {model.manifold_dim}, "
+            f"{'cached' if setup.training.get('cached') else 'trained'}; stance foot "
+            f"{setup.stance}, ends in {setup.end_support or 'any'} support"
+        )
+        goal_foot = swing_position(self.robot, setup.goal, setup.stance)
+        res = execute(self.robot, trajs[0], self.config.execution, self._evaluator,
+                      target=goal_foot, stance=setup.stance,
+                      end_support=setup.end_support)  # fmt: skip
+        self._show(Motion(f"{t.name}: the original demonstration, executed", res, self.geoms,
+                          goal_foot), trajs[0], None, {})  # fmt: skip
+        self._place_target(goal_foot)
+        self._say(f"Ready: **{t.name}**. Play the demonstration, or drag the target.")
+
+    # ------------------------------------------------------------------ showing
+
+    def _stance_frame(self, qpos0: np.ndarray) -> tuple[np.ndarray, float]:
+        """Origin (3,) and heading [rad] of the stance sole in a motion's first state."""
+        m = self.robot.model
+        d = mujoco.MjData(m)
+        d.qpos[:] = qpos0
+        mujoco.mj_kinematics(m, d)
+        sid = self.robot.sites[Support.side(self.setup.stance)]
+        r = d.site_xmat[sid].reshape(3, 3)
+        return d.site_xpos[sid].copy(), math.atan2(r[1, 0], r[0, 0])
+
+    def _to_world(self, rel: np.ndarray) -> np.ndarray:
+        o, psi = self._frame
+        c, s = math.cos(psi), math.sin(psi)
+        return o + np.array([c * rel[0] - s * rel[1], s * rel[0] + c * rel[1], rel[2]])
+
+    def _target_from_world(self) -> np.ndarray:
+        o, psi = self._frame
+        d = np.asarray(self.target.position, dtype=float) - o
+        c, s = math.cos(psi), math.sin(psi)
+        return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
+
+    def _place_target(self, rel) -> None:
+        self.target.position = self._to_world(np.asarray(rel, dtype=float))
+        self.target.visible = True
+
+    def _show(self, motion: Motion, path, expansions, extra: dict) -> None:
+        """Make ``motion`` the page's motion, its path (and tree) the chart's, at t = 0."""
+        with self._lock:
+            legend = self.chart.show(np.asarray(path, dtype=float), expansions)
+            self.motion = motion
+            self._frame = self._stance_frame(motion.result.qpos[0])
+            self._t = 0.0
+            self._time.max = max(motion.duration, 1e-3)
+            self._time.step = float(motion.result.trajectory.dt)
+            self._verdict.content = motion.verdict()
+            self._legend.content = _legend_html(legend, expansions, extra)
+            r = motion.result
+            swing = self.robot.sites[Support.side(self.setup.stance).other]
+            self.reached.position = _site_pos(self.robot, r.end_qpos, swing)
+            self.reached.color = (44, 160, 44) if r.valid else (214, 39, 40)
+            self.reached.visible = True
+            self._draw(0.0)
+        self.server.flush()
+
+    def _draw(self, t: float) -> None:
+        m = self.motion
+        with self.server.atomic():
+            self.geoms.show(m.poses[m.index(t)])
+            self.chart.highlight_vertex(m.vertex(t))
+            self._time.value = float(min(t, m.duration))
+
+    # ------------------------------------------------------------------ playback
+
+    def play(self) -> None:
+        """Play the motion from the current time (looping)."""
+        self._check_running()
+        self._playing = True
+        self._play_button.label = "Pause"
+
+    def pause(self) -> None:
+        self._playing = False
+        self._play_button.label = "Play"
+
+    @property
+    def time(self) -> float:
+        """The timeline position [s]."""
+        return self._t
+
+    @property
+    def speed(self) -> float:
+        return self._speed
+
+    @speed.setter
+    def speed(self, v: float) -> None:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not 0.05 <= v <= 10:
+            raise ViewerError(f"speed must be a number in [0.05, 10]; got {v!r}")
+        self._speed = float(v)
+        self._speed_slider.value = min(float(v), self._speed_slider.max)
+
+    def set_time(self, t: float) -> None:
+        """Show the motion's state at time t [s] (clipped to the motion) and the path vertex
+        commanded nearest to it."""
+        self._check_running()
+        if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
+            raise ViewerError(f"time must be a finite number [s]; got {t!r}")
+        with self._lock:
+            if self.motion is None:
+                raise ViewerError("no motion is loaded yet")
+            self._t = float(np.clip(t, 0.0, self.motion.duration))
+            self._draw(self._t)
+        self.server.flush()
+
+    def _play_loop(self) -> None:
+        period = 1.0 / self.config.fps
+        last = time.perf_counter()
+        while not self._stopping.wait(period):
+            now = time.perf_counter()
+            dt, last = now - last, now
+            with self._lock:
+                if not self._playing or self.motion is None:
+                    continue
+                t = self._t + dt * self._speed
+                self._t = 0.0 if t > self.motion.duration else t
+                self._draw(self._t)
+
+    # ------------------------------------------------------------------ target release
+
+    def release_target(self, target, *, wait: bool = True) -> ReleaseOutcome | Future:
+        """Release the target at a swing-sole position: solve the goal on the manifold, plan
+        with the page's planner and seed, execute, and show the result.
+
+        Args:
+            target: (3,) the swing sole's centre in the stance sole's frame [m] (as ``mrrt
+                plan --target``); the gizmo moves there.
+            wait: block for the outcome; False: return a ``Future`` of it.
+
+        Returns:
+            The :class:`ReleaseOutcome` (or its ``Future``).
+
+        Raises:
+            ViewerError: a target that is not 3 finite numbers, or a stopped viewer.
+        """
+        self._check_running()
+        x = np.asarray(target, dtype=float)
+        if x.shape != (3,) or not np.isfinite(x).all():
+            raise ViewerError(f"target must be 3 finite numbers x, y, z [m]; got {target!r}")
+        self.wait_ready()
+        self._place_target(x)
+        fut = self._worker.submit(self._release_job, x, False)
+        return fut.result() if wait else fut
+
+    def _release_job(self, x: np.ndarray, from_page: bool) -> ReleaseOutcome | None:
+        from ..experiments.trial import run_trial
+        from ..task_goals import solve_task_goal
+
+        t0 = time.perf_counter()
+        if self.setup is None:
+            return self._report(ReleaseOutcome(x, "error", "error: no task is loaded"), from_page)
+        planner, seed = str(self._planner.value), int(self._seed.value)
+        setup = self.setup
+        xs = ", ".join(f"{v * 1e3:.0f}" for v in x)
+        self._release.content = f"Target ({xs}) mm: solving the goal..."
+        out = ReleaseOutcome(target=x, status="error", message="")
+        try:
+            goal = solve_task_goal(
+                self.robot, self.model, x, stance=setup.stance, end_support=setup.end_support,
+                evaluator=self._evaluator, config=self.config.goal_config(),
+                kinematics=self.kinematics,
+            )  # fmt: skip
+            out.goal, out.solve_s = goal, time.perf_counter() - t0
+            if not goal.success:
+                out.status = goal.status
+                out.message = (goal.message if goal.message.startswith(goal.status)
+                               else f"{goal.status}: {goal.message}")  # fmt: skip
+                return self._report(out, from_page)
+            self._release.content = f"Target ({xs}) mm: planning with {planner}, seed {seed}..."
+            rec_ev = _CancellableEvaluator(self._evaluator, self._stopping)
+            t1 = time.perf_counter()
+            rec = run_trial(setup, planner, seed, self.config.settings, robot=self.robot,
+                            evaluator=rec_ev, models=self._models,
+                            goal=goal.q.tolist())  # fmt: skip
+            out.record, out.plan_s = rec, time.perf_counter() - t1
+            if self._stopping.is_set():
+                out.message = "cancelled: the viewer stopped"
+                return out
+            path = np.asarray(rec["path"], dtype=float)
+            label = f"{planner}, seed {seed}, to ({xs}) mm"
+            if not rec["success"]:
+                out.status = "no path"
+                out.message = f"no path: {rec['stop_reason']}"
+                with self._lock:
+                    self.pause()
+                    exp = rec_ev.expansions()
+                    legend = self.chart.show(path, exp)
+                    self._legend.content = _legend_html(legend, exp, {"metrics": rec})
+                    self._verdict.content = f"**no path** to ({xs}) mm: {rec['stop_reason']}"
+                return self._report(out, from_page)
+            t2 = time.perf_counter()
+            res = execute(self.robot, path, self.config.execution, self._evaluator, target=x,
+                          stance=setup.stance, end_support=setup.end_support)  # fmt: skip
+            out.execution, out.execute_s = res, time.perf_counter() - t2
+            self._show(Motion(label, res, self.geoms, x), path, rec_ev.expansions(),
+                       {"metrics": rec})  # fmt: skip
+            out.time_to_motion_s = time.perf_counter() - t0
+            out.status = "executed" if res.valid else "not executable"
+            out.message = (
+                f"{out.status}: {planner} found {len(path)} vertices in {out.plan_s:.1f} s"
+                + ("" if res.valid else f"; the motion fails ({res.reason})")
+            )
+            if from_page:
+                self.play()
+        except Exception as e:
+            from planners import PlannerError
+            from torchmanifold import TorchManifoldError
+
+            if not isinstance(e, RobotError | PlannerError | TorchManifoldError):
+                raise
+            out.status, out.message = "error", f"error: {e}"
+        return self._report(out, from_page)
+
+    def _report(self, out: ReleaseOutcome, from_page: bool) -> ReleaseOutcome:
+        self.outcome = out
+        shown = "" if math.isnan(out.time_to_motion_s) else (
+            f" (on the page {out.time_to_motion_s:.1f} s after the release)")  # fmt: skip
+        self._release.content = f"**{out.message}**{shown}"
+        self._target_label.text = out.status
+        self._say(f"Target release: **{out.status}**")
+        return out
+
+    # ------------------------------------------------------------------ files
+
+    def open_path(self, path, index: int | None = None):
+        """Open a file and show it: a path from ``mrrt plan -o`` or a trajectory from ``mrrt
+        execute --export`` is executed and played; a result set lists its trial records, and
+        record ``index`` (default the first) is executed and played.
+
+        Returns:
+            The shown :class:`Motion`.
+
+        Raises:
+            ViewerError: the file cannot be read or shown (a one-line reason).
+        """
+        self._check_running()
+        if path is None or not str(path).strip():
+            raise ViewerError("give a file or folder to open")
+        self.wait_ready()
+        return self._worker.submit(self._open_job, path, index, False).result()
+
+    def _open_job(self, path, index, from_page: bool):
+        try:
+            return self._open(path, index)
+        except (ViewerError, RobotError) as e:
+            if not from_page:
+                raise
+            self._say(f"Cannot open: {e}")
+            return None
+
+    def _open(self, path, index):
+        from ..experiments.trial import swing_position
+
+        if path is not None:
+            opened = files.read(path, self.robot.planning_joints, self.robot.joint_names)
+        elif self.opened is None or self.opened.kind != "result set":
+            raise ViewerError("no result set is open")
+        else:
+            opened = self.opened
+        if opened.kind == "result set":
+            if index is None:
+                index = 0
+            if isinstance(index, bool) or not isinstance(index, int) or not (
+                    0 <= index < len(opened.records)):  # fmt: skip
+                raise ViewerError(
+                    f"record {index!r}: the result set has records 0 to {len(opened.records) - 1}"
+                )
+            rec = opened.records[index]
+            labels = tuple(files.record_label(i, r) for i, r in enumerate(opened.records))
+            self.opened = opened
+            self._records.options = labels
+            self._records.value = labels[index]
+            self._records.visible = True
+            meta, q, label = files.record_meta(rec), np.asarray(rec["path"], float), labels[index]
+            goal_q = rec.get("goal")
+        else:
+            self.opened = opened
+            self._records.visible = False
+            meta, q, label = opened.meta, opened.path, opened.label
+            goal_q = None
+        task = meta.get("task")
+        if task is not None and (self.setup is None or task != self.setup.task):
+            self._load(task)
+        if self.setup is None:
+            raise ViewerError(f"{label}: names no task, and none is loaded")
+        setup = self.setup
+        stance = meta.get("stance") or setup.stance
+        end_support = meta.get("end_support") or setup.end_support
+        target = meta.get("target")
+        if target is None and opened.kind != "trajectory":
+            target = swing_position(self.robot, q[-1] if goal_q is None else goal_q, stance)
+        ev = self._evaluator
+        if opened.kind == "trajectory":
+            res = execute_trajectory(self.robot, opened.trajectory, ev, target=target,
+                                     stance=stance, end_support=end_support)  # fmt: skip
+        else:
+            self.robot.check(q, name=f"{label}: vertex")
+            res = execute(self.robot, q, self.config.execution, ev, target=target,
+                          stance=stance, end_support=end_support)  # fmt: skip
+        motion = Motion(label, res, self.geoms, target)
+        self._show(motion, q, None, {"metrics": meta} if meta else {})
+        if target is not None:
+            self._place_target(target)
+        self._say(f"Opened {label}")
+        return motion
+
+
+def _site_pos(robot: Robot, qpos: np.ndarray, sid: int) -> np.ndarray:
+    d = mujoco.MjData(robot.model)
+    d.qpos[:] = qpos
+    mujoco.mj_kinematics(robot.model, d)
+    return d.site_xpos[sid].copy()
+
+
+def _legend_html(legend: dict, expansions, extra: dict) -> str:
+    rows = [
+        "<div style='font-size:0.85em'>",
+        "<span style='color:#282828'>&#9644;</span> demonstrations &nbsp;",
+        "<span style='color:#1f77b4'>&#9644;</span> path &nbsp;",
+        "<span style='color:#969696'>&#9644;</span> tree &nbsp;",
+        "<span style='color:#ffc800'>&#9679;</span> vertex at the scrubber<br>",
+    ]
+    if expansions is None:
+        rows.append("(no tree: a path opened or demonstrated, not planned here)<br>")
+    if legend:
+        rows.append("invalid samples:<br>")
+        for reason, (c, n) in legend.items():
+            rows.append(
+                f"<span style='color:rgb{tuple(c)}'>&#9670;</span> {_esc(reason)}: {n}<br>"
+            )
+    m = extra.get("metrics") or {}
+    rec_reasons = m.get("invalid_reasons") or {}
+    if rec_reasons.get("outside bounds"):
+        rows.append(f"outside the sampling box (not drawn): {rec_reasons['outside bounds']}<br>")
+    keys = ("planner", "tree_size", "n_samples", "n_invalid", "path_length", "planning_time_s")
+    facts = [f"{k} {m[k]:.3g}" if isinstance(m[k], float) else f"{k} {m[k]}"
+             for k in keys if k in m]  # fmt: skip
+    if facts:
+        rows.append(_esc(", ".join(facts)))
+    rows.append("</div>")
+    return "".join(rows)
+
+
+def _esc(s: str) -> str:
+    return str(s).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+__all__ = ["Viewer", "Motion", "check_port_free"]
