@@ -94,6 +94,7 @@ def test_page_renders_moves_with_the_timeline_and_plans_on_release(viewer):
               f"{on_page:.2f} s (solve {out.solve_s:.2f}, plan {out.plan_s:.2f}, execute "
               f"{out.execute_s:.2f} s)")  # fmt: skip
         viewer.set_time(0.5 * viewer.motion.duration)
+        b.dismiss_notifications()  # viser's notice that WebGL runs in software
         final = b.settled_screenshot()
         if os.environ.get("MRRT_VIEWER_SCREENSHOT"):
             import imageio.v3 as iio
