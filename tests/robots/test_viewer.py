@@ -60,6 +60,11 @@ def _scene(img: np.ndarray) -> np.ndarray:
     return img[:, : img.shape[1] - PANEL_PX].astype(int)
 
 
+def _robot(img: np.ndarray) -> np.ndarray:
+    """The left of the scene, where the robot stands (the chart is drawn right of it)."""
+    return img[:, : int(0.45 * img.shape[1])].astype(int)
+
+
 @needs_browser
 def test_page_renders_moves_with_the_timeline_and_plans_on_release(viewer):
     """The page draws the robot and chart (not blank), a later timeline position draws a
@@ -74,8 +79,9 @@ def test_page_renders_moves_with_the_timeline_and_plans_on_release(viewer):
         assert non_white > 0.02 and scene.std() > 10, f"blank page: {non_white:.3%} drawn"
         viewer.set_time(0.6 * viewer.motion.duration)
         c = b.settled_screenshot()
-        moved = (np.abs(_scene(c) - scene).max(-1) > 30).sum()
-        assert moved > 200, f"only {moved} pixels changed between t = 0 and t = 60 %"
+        moved = (np.abs(_robot(c) - _robot(a)).max(-1) > 30).sum()  # the robot, not the chart
+        print(f"{moved} pixels of the robot changed between t = 0 and t = 60 %")
+        assert moved > 500, f"only {moved} pixels of the robot changed between two times"
 
         x = swing_position(viewer.robot, viewer.setup.goal, viewer.setup.stance) + [0, 2e-3, 0]
         t0 = time.perf_counter()
