@@ -1,89 +1,74 @@
 """robots: robot-agnostic MuJoCo simulation (robots.sim), the KHR-2HV humanoid (robots.khr2hv),
-rendering, demonstrations and the Table 1 experiments."""
+rendering, demonstrations and the Table 1 experiments.
 
+Names are imported on first use (PEP 562), so that ``mrrt --help`` loads neither torch nor
+MuJoCo; ``from robots import load`` works as before.
+"""
+
+import importlib
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # must precede the first import of mujoco
 
-from .exceptions import InvalidConfigurationError, RenderError, RobotError  # noqa: E402
-from .khr2hv import PLANNING_JOINTS, Humanoid, leg_pose, load  # noqa: E402
-from .render import (  # noqa: E402
-    Renderer,
-    filmstrip,
-    render_execution,
-    render_path,
-    save_gif,
-    save_png,
-)
-from .sim import (  # noqa: E402
-    ExecutionConfig,
-    ExecutionResult,
-    Kinematics,
-    LegIK,
-    PlacementResult,
-    Robot,
-    RobotSpec,
-    RolloutConfig,
-    RolloutEvaluator,
-    RolloutResult,
-    StepResponse,
-    Support,
-    SupportThresholds,
-    TimedTrajectory,
-    execute,
-    execute_trajectory,
-    load_trajectory,
-    save_trajectory,
-    step_response,
-    time_path,
-)
-from .task_goals import (  # noqa: E402
-    TaskGoalConfig,
-    TaskGoalResult,
-    TaskSpaceGoal,
-    UnreachableGoalError,
-    UnstableGoalError,
-    solve_task_goal,
-)
+_NAMES = {
+    "load": "khr2hv",
+    "Humanoid": "khr2hv",
+    "PLANNING_JOINTS": "khr2hv",
+    "leg_pose": "khr2hv",
+    "Robot": "sim",
+    "RobotSpec": "sim",
+    "PlacementResult": "sim",
+    "Support": "sim",
+    "SupportThresholds": "sim",
+    "RolloutConfig": "sim",
+    "RolloutEvaluator": "sim",
+    "RolloutResult": "sim",
+    "Kinematics": "sim",
+    "LegIK": "sim",
+    "step_response": "sim",
+    "StepResponse": "sim",
+    "ExecutionConfig": "sim",
+    "ExecutionResult": "sim",
+    "TimedTrajectory": "sim",
+    "execute": "sim",
+    "execute_trajectory": "sim",
+    "time_path": "sim",
+    "save_trajectory": "sim",
+    "load_trajectory": "sim",
+    "Renderer": "render",
+    "render_path": "render",
+    "filmstrip": "render",
+    "save_png": "render",
+    "save_gif": "render",
+    "render_execution": "render",
+    "TaskGoalConfig": "task_goals",
+    "TaskGoalResult": "task_goals",
+    "TaskSpaceGoal": "task_goals",
+    "solve_task_goal": "task_goals",
+    "UnreachableGoalError": "task_goals",
+    "UnstableGoalError": "task_goals",
+    "RobotError": "exceptions",
+    "InvalidConfigurationError": "exceptions",
+    "RenderError": "exceptions",
+}
+_SUBMODULES = (
+    "demonstrations", "exceptions", "experiments", "khr2hv", "render", "runner", "sim",
+    "task_goals",
+)  # fmt: skip
 
-__all__ = [
-    "load",
-    "Humanoid",
-    "Robot",
-    "RobotSpec",
-    "PlacementResult",
-    "PLANNING_JOINTS",
-    "leg_pose",
-    "Support",
-    "SupportThresholds",
-    "RolloutConfig",
-    "RolloutEvaluator",
-    "RolloutResult",
-    "Kinematics",
-    "LegIK",
-    "Renderer",
-    "render_path",
-    "filmstrip",
-    "save_png",
-    "save_gif",
-    "step_response",
-    "StepResponse",
-    "ExecutionConfig",
-    "ExecutionResult",
-    "TimedTrajectory",
-    "execute",
-    "execute_trajectory",
-    "time_path",
-    "save_trajectory",
-    "load_trajectory",
-    "render_execution",
-    "TaskGoalConfig",
-    "TaskGoalResult",
-    "TaskSpaceGoal",
-    "solve_task_goal",
-    "UnreachableGoalError",
-    "UnstableGoalError",
-    "RobotError",
-    "InvalidConfigurationError",
-    "RenderError",
-]
+__all__ = list(_NAMES)
+
+
+def __getattr__(name: str):
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__, *_SUBMODULES})

@@ -1,54 +1,59 @@
-"""torchmanifold: Locally Smooth Manifold Learning, projection and geodesic snakes in PyTorch."""
+"""torchmanifold: Locally Smooth Manifold Learning, projection and geodesic snakes in PyTorch.
 
-from . import datasets, testing
-from .chart import Chart
-from .config import LSMLConfig, ProjectionConfig, SnakeConfig
-from .exceptions import (
-    CheckpointError,
-    DimensionError,
-    InsufficientDataError,
-    InvalidArgumentError,
-    TorchManifoldError,
-)
-from .fit import TrainingReport, fit_lsml, stack_data, training_key
-from .io import load, read_metadata, save
-from .linalg import orthonormalize, principal_angle_sin2, singular_value_ratio
-from .lsml import LSML
-from .projection import Projection, ProjectionResult
-from .sampling import anchor_bounds, sample_projected, tangent_walk
-from .snake import NearestResult, Snake, SnakeResult, StepResult, walk
+Names are imported on first use (PEP 562), so that ``torchmanifold.numerics`` can pin the
+numerics before torch loads; ``from torchmanifold import fit_lsml`` works as before.
+"""
 
-__all__ = [
-    "LSML",
-    "Chart",
-    "LSMLConfig",
-    "ProjectionConfig",
-    "SnakeConfig",
-    "TrainingReport",
-    "fit_lsml",
-    "stack_data",
-    "training_key",
-    "Projection",
-    "ProjectionResult",
-    "Snake",
-    "SnakeResult",
-    "StepResult",
-    "NearestResult",
-    "walk",
-    "save",
-    "load",
-    "read_metadata",
-    "sample_projected",
-    "tangent_walk",
-    "anchor_bounds",
-    "orthonormalize",
-    "principal_angle_sin2",
-    "singular_value_ratio",
-    "TorchManifoldError",
-    "InvalidArgumentError",
-    "DimensionError",
-    "InsufficientDataError",
-    "CheckpointError",
-    "datasets",
-    "testing",
-]
+import importlib
+
+_NAMES = {
+    "LSML": "lsml",
+    "Chart": "chart",
+    "LSMLConfig": "config",
+    "ProjectionConfig": "config",
+    "SnakeConfig": "config",
+    "TrainingReport": "fit",
+    "fit_lsml": "fit",
+    "stack_data": "fit",
+    "training_key": "fit",
+    "Projection": "projection",
+    "ProjectionResult": "projection",
+    "Snake": "snake",
+    "SnakeResult": "snake",
+    "StepResult": "snake",
+    "NearestResult": "snake",
+    "walk": "snake",
+    "save": "io",
+    "load": "io",
+    "read_metadata": "io",
+    "tensor_sha256": "io",
+    "sample_projected": "sampling",
+    "tangent_walk": "sampling",
+    "anchor_bounds": "sampling",
+    "orthonormalize": "linalg",
+    "principal_angle_sin2": "linalg",
+    "singular_value_ratio": "linalg",
+    "TorchManifoldError": "exceptions",
+    "InvalidArgumentError": "exceptions",
+    "DimensionError": "exceptions",
+    "InsufficientDataError": "exceptions",
+    "CheckpointError": "exceptions",
+}
+_SUBMODULES = ("datasets", "testing", "numerics")
+
+__all__ = [*_NAMES, *_SUBMODULES]
+
+
+def __getattr__(name: str):
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

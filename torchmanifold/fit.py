@@ -408,8 +408,10 @@ def training_key(data, config: LSMLConfig | None = None, dtype=torch.float64) ->
 
     It covers the data (values after conversion to ``dtype``, trajectory ids, whether it is a
     list of trajectories), every field of the config, the dtype, the source of torchmanifold,
-    the torch version and CPU capability, and the training thread policy
-    (:data:`TRAINING_THREADS`). Use it to key caches of trained models.
+    the torch version and CPU capability, the training thread policy (:data:`TRAINING_THREADS`)
+    and the numerics (:mod:`torchmanifold.numerics`: the pinned variables, and in native mode the
+    CPU model too, since MKL picks its code path by vendor). Use it to key caches of trained
+    models.
 
     Args:
         data: as for :func:`fit_lsml`.
@@ -430,12 +432,24 @@ def training_key(data, config: LSMLConfig | None = None, dtype=torch.float64) ->
         "torch": torch.__version__,
         "cpu": torch.backends.cpu.get_cpu_capability(),
         "threads": TRAINING_THREADS,
+        "numerics": _numerics_key(),
     }
     h.update(json.dumps(parts, sort_keys=True).encode())
     h.update(x.contiguous().numpy().tobytes())
     h.update(ids.contiguous().numpy().tobytes())
     h.update(_source_digest().encode())
     return h.hexdigest()
+
+
+def _numerics_key() -> dict:
+    """What of :func:`torchmanifold.numerics.describe` can change a trained model."""
+    from .numerics import describe
+
+    d = describe()
+    key = {"mode": d["mode"], "variables": d["variables"]}
+    if d["mode"] != "pinned":
+        key["cpu"] = d["cpu"]
+    return key
 
 
 def _source_digest(package: Path | None = None) -> str:

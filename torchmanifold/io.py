@@ -69,6 +69,18 @@ def _checksum(config: str, extra: str, tensors: dict[str, torch.Tensor]) -> str:
     return h.hexdigest()
 
 
+def tensor_sha256(model: LSML) -> str:
+    """SHA-256 of a model's tensors alone (names, dtypes, shapes and bytes, in checkpoint order):
+    equal exactly when two models are bit-identical, whatever their files' metadata."""
+    h = hashlib.sha256()
+    state = model.state_dict()
+    for name in _TENSORS:
+        t = state[name].detach().cpu().contiguous()
+        h.update(f"{name}:{str(t.dtype).removeprefix('torch.')}:{list(t.shape)}\0".encode())
+        h.update(t.reshape(-1).view(torch.uint8).numpy().tobytes())
+    return h.hexdigest()
+
+
 def save(model: LSML, path: str | os.PathLike, extra: dict[str, Any] | None = None) -> Path:
     """Write a checkpoint atomically (a temporary file in the same folder, then a rename).
 

@@ -1,44 +1,47 @@
-"""Demonstrated motions of the KHR-2HV: step, kick, backstep, walk; their file format, families."""
+"""Demonstrated motions of the KHR-2HV: step, kick, backstep, walk; their file format, families.
 
-from .data import (
-    DemonstrationFormatError,
-    Demonstrations,
-    from_csv,
-    load,
-    load_demonstrations,
-    load_family,
-    read,
-    save,
-)
-from .diagnostics import Diagnostics, diagnose, plot_demonstrations
-from .families import FAMILIES, FamilySpec, generate_family
-from .generation import generate, generate_all
-from .task import TARGETS, Task, TaskTarget, as_task
-from .tasks import MOTIONS, TASKS, Keyframe, MotionSpec
+Names are imported on first use (PEP 562); :mod:`.names` holds the shipped names without NumPy.
+"""
 
-__all__ = [
-    "Task",
-    "TaskTarget",
-    "TARGETS",
-    "as_task",
-    "FAMILIES",
-    "FamilySpec",
-    "generate_family",
-    "TASKS",
-    "MOTIONS",
-    "MotionSpec",
-    "Keyframe",
-    "Demonstrations",
-    "DemonstrationFormatError",
-    "load",
-    "load_demonstrations",
-    "load_family",
-    "from_csv",
-    "read",
-    "save",
-    "generate",
-    "generate_all",
-    "Diagnostics",
-    "diagnose",
-    "plot_demonstrations",
-]
+import importlib
+
+_NAMES = {
+    "Task": "task",
+    "TaskTarget": "task",
+    "TARGETS": "task",
+    "as_task": "task",
+    "FAMILIES": "families",
+    "FamilySpec": "families",
+    "generate_family": "families",
+    "TASKS": "tasks",
+    "MOTIONS": "tasks",
+    "MotionSpec": "tasks",
+    "Keyframe": "tasks",
+    "Demonstrations": "data",
+    "DemonstrationFormatError": "data",
+    "load": "data",
+    "load_demonstrations": "data",
+    "load_family": "data",
+    "from_csv": "data",
+    "read": "data",
+    "save": "data",
+    "generate": "generation",
+    "generate_all": "generation",
+    "Diagnostics": "diagnostics",
+    "diagnose": "diagnostics",
+    "plot_demonstrations": "diagnostics",
+}
+
+__all__ = list(_NAMES)
+
+
+def __getattr__(name: str):
+    if name not in _NAMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -60,15 +60,12 @@ from typing import Any
 
 import numpy as np
 
-from torchmanifold.io import atomic_path
-
 from ..exceptions import RobotError
+from .names import DATA_DIR, FAMILY_DIR, shipped_names
 from .tasks import Keyframe
 
 FORMAT = "manifold-rrt.demonstrations"
 FORMAT_VERSION = 2
-DATA_DIR = Path(__file__).parents[1] / "data" / "demonstrations"
-FAMILY_DIR = DATA_DIR / "families"
 _TOP_KEYS = ("format", "format_version", "task", "joint_names", "dt", "metadata", "trajectories")
 _TRAJ_KEYS = ("label", "parameter", "keyframes", "samples")
 _TIME_COLUMNS = ("time", "t", "time_s")
@@ -242,6 +239,8 @@ def save(demos: Demonstrations, path: str | os.PathLike) -> Path:
     """
     path = Path(path)
     text = dumps(demos)
+    from torchmanifold.io import atomic_path
+
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return path
@@ -418,11 +417,6 @@ def read(path: str | os.PathLike, joint_names: Sequence[str] | None = None) -> D
         problem = f"cannot read demonstrations: not valid JSON (damaged or truncated?): {e}"
         raise DemonstrationFormatError(path, None, problem) from e
     return _validate(raw, path, joint_names)
-
-
-def shipped_names() -> list[str]:
-    """Names of the shipped demonstration sets ("backstep", "kick", "step", "walk", ...)."""
-    return sorted(p.stem for p in DATA_DIR.glob("*.json"))
 
 
 def load_demonstrations(

@@ -42,7 +42,7 @@ from . import cli_common as cc
 PATH_FORMAT = "manifold-rrt.path"
 PATH_FORMAT_VERSION = 1
 FIT_FORMAT = "mrrt.fit/1"
-LAZY = {"goals": "robots.experiments.goals", "sweep": "robots.experiments.sweep"}
+LAZY = {"goals": "robots.experiments.goals_cli", "sweep": "robots.experiments.sweep"}
 LAZY_HELP = {
     "goals": "the generalisation experiment: plan to held-out task-space targets",
     "sweep": "a grid of planner settings over tasks, on the sweep runner",
@@ -609,7 +609,7 @@ def _execute(args) -> int:
 
 def _task_source(text: str) -> str:
     """A --tasks entry: a shipped task's name or a demonstration file's path."""
-    from ..demonstrations import MOTIONS
+    from ..demonstrations.names import MOTION_NAMES as MOTIONS
 
     if text in MOTIONS:
         return text
@@ -624,10 +624,10 @@ def _task_source(text: str) -> str:
 
 
 def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
-    from ..demonstrations import MOTIONS
-    from .config import PAPER_TABLE1
+    from ..demonstrations.names import MOTION_NAMES as MOTIONS
+    from ..demonstrations.names import PAPER_TASKS
 
-    with_paper = [t for t in sorted(MOTIONS) if t in PAPER_TABLE1["n_samples"]]
+    with_paper = [t for t in sorted(MOTIONS) if t in PAPER_TASKS]
     without = [t for t in sorted(MOTIONS) if t not in with_paper]
     p.add_argument(
         "--quick", action="store_true", help="a quick look: 2 trials, 800 iterations per run"
@@ -721,6 +721,9 @@ def _table1(args) -> int:
         print(f"mrrt table1: {e}; run again with --resume to finish", file=sys.stderr)
         return e.exit_code
     print((Path(cfg.out) / "table1.md").read_text())
+    from .report import numerics_line
+
+    print(numerics_line(results))
     print(f"done in {results['total_time_s'] / 60:.1f} min; report: {results['report']}")
     return 0
 
@@ -742,8 +745,8 @@ def _lazy_module(name: str):
 def build_parser(command: str | None = None) -> Parser:
     """The ``mrrt`` parser; the lazily imported subcommand ``command`` (goals, sweep) gets its
     arguments from its module (others are listed without importing theirs)."""
-    from ..demonstrations import MOTIONS
-    from ..demonstrations.data import DATA_DIR
+    from ..demonstrations.names import DATA_DIR
+    from ..demonstrations.names import MOTION_NAMES as MOTIONS
 
     p = Parser(
         prog="mrrt",
@@ -914,7 +917,19 @@ def build_parser(command: str | None = None) -> Parser:
             s.set_defaults(handler=mod.main)
         else:
             sub.add_parser(name, help=LAZY_HELP[name], add_help=False)
+    for leaf in (g, c, pl, im, f, pp, e, t, *([s] if command in LAZY else [])):
+        cc.add_numerics_argument(leaf)
     return p
+
+
+def _pin_numerics(args) -> None:
+    """Put this process under its numerics mode (see :mod:`torchmanifold.numerics`)."""
+    from torchmanifold import numerics
+
+    try:
+        numerics.apply("native" if args.fast_numerics else None)
+    except numerics.NumericsError as e:
+        raise UsageError(str(e)) from None
 
 
 def main(argv: list[str] | None = None, default_command: str | None = None) -> int:
@@ -923,8 +938,13 @@ def main(argv: list[str] | None = None, default_command: str | None = None) -> i
     Args:
         argv: the arguments. A list that starts with an option (``--quick``) is read as
             ``table1`` arguments, as ``mrrt-table1`` and ``python -m robots.experiments`` took.
+            None: this process's own command line, which is put under the numerics policy
+            (:func:`torchmanifold.numerics.apply`; pinned unless ``--fast-numerics`` or
+            ``MRRT_NUMERICS=native``) once it has parsed, before any work: that may re-execute
+            the process. A given list runs in this process's numerics as they are.
         default_command: the subcommand of an empty argument list (None: print the usage).
     """
+    own = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv and default_command is not None:
         argv = [default_command]
@@ -937,6 +957,8 @@ def main(argv: list[str] | None = None, default_command: str | None = None) -> i
     try:
         parser = build_parser(command)
         args = parser.parse_args(argv)
+        if own:
+            _pin_numerics(args)
         return int(args.handler(args) or 0)
     except SystemExit as e:  # argparse: --help (0) or a bad argument (2)
         return e.code if isinstance(e.code, int) else 2
@@ -959,9 +981,10 @@ def main(argv: list[str] | None = None, default_command: str | None = None) -> i
 
 
 def table1_main(argv: list[str] | None = None) -> int:
-    """``mrrt-table1``: an alias of ``mrrt table1``."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    return main(["table1", *argv])
+    """``mrrt-table1``: an alias of ``mrrt table1`` (argv None: this process's command line)."""
+    if argv is None and sys.argv[1:2] != ["table1"]:
+        sys.argv[1:1] = ["table1"]  # a re-exec (numerics) then sees the same command
+    return main(None if argv is None else ["table1", *argv])
 
 
 if __name__ == "__main__":

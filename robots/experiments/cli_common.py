@@ -11,8 +11,6 @@ import math
 import os
 from pathlib import Path
 
-from ..runner import RunnerConfig
-
 
 def positive_int(text: str) -> int:
     """An integer >= 1."""
@@ -97,8 +95,20 @@ def add_runner_arguments(p: argparse.ArgumentParser, default_workers: int | None
     )
 
 
+def add_numerics_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--fast-numerics``, the opt-out of the pinned numerics (torchmanifold.numerics)."""
+    p.add_argument(
+        "--fast-numerics",
+        action="store_true",
+        help="let torch, MKL, NumPy, Numba and glibc use this CPU's fastest code paths (also "
+        "MRRT_NUMERICS=native); default: pinned, bit-identical on every x86-64 CPU",
+    )
+
+
 def runner_config(args: argparse.Namespace, records_path: Path, sweep: str | None = None):
     """The :class:`robots.runner.RunnerConfig` of parsed runner flags."""
+    from ..runner import RunnerConfig
+
     if args.address is not None and args.backend != "ray":
         raise argparse.ArgumentTypeError("--address needs --backend ray")
     return RunnerConfig(
@@ -166,7 +176,7 @@ def output_dir(text: str) -> Path:
 
 def demos_source(text: str) -> str:
     """A demonstration file's path, or a shipped set's name ("step", "walk", ...)."""
-    from ..demonstrations.data import DATA_DIR, shipped_names
+    from ..demonstrations.names import DATA_DIR, shipped_names
 
     if "/" not in text and os.sep not in text and not text.endswith(".json"):
         if (DATA_DIR / f"{text}.json").is_file():

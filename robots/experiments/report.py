@@ -305,6 +305,16 @@ def _findings(records: list[dict], cfg: ExperimentConfig) -> list[str]:
     return out
 
 
+def numerics_line(results: dict) -> str:
+    """One line: the numerics mode and CPU of a run, and its models' tensor hashes."""
+    n = results.get("numerics") or {}
+    hashes = ", ".join(f"{k} `{v}`" for k, v in (results.get("model_sha256") or {}).items())
+    return (
+        f"Numerics: {n.get('mode', 'unknown')} (torchmanifold.numerics) on {n.get('cpu', 'unknown')} "
+        f"({n.get('vendor', '?')}, {n.get('isa', '?')}); SHA-256 of the models' tensors: {hashes or 'n/a'}."
+    )
+
+
 def _report_text(results, cfg, table, rel, strips) -> str:
     records = results["records"]
     inv, smp = rel["pooled"]["n_invalid"], rel["pooled"]["n_samples"]
@@ -318,6 +328,8 @@ def _report_text(results, cfg, table, rel, strips) -> str:
         f"{cfg.trials} seeded trials per task and planner; machine: {platform.processor() or platform.machine()}, "
         f"{results.get('runner', {}).get('workers', cfg.workers)} workers; total time {results['total_time_s'] / 60:.1f} min "
         f"(training and setup {results['prepare_time_s']:.1f} s).",
+        "",
+        numerics_line(results),
         "",
         "Cells: our mean ± standard deviation over successful trials (the paper's value in brackets).",
         "",

@@ -11,6 +11,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from torchmanifold import numerics
+
 from ..exceptions import RobotError
 from ..runner import Job, ResultSet, RunnerConfig, run_jobs
 from .config import ExperimentConfig
@@ -78,6 +80,14 @@ def records_path(cfg: ExperimentConfig) -> Path:
     return out.parent / f".{out.name}.work" / "records.jsonl"
 
 
+def model_hashes(setups: dict[str, TaskSetup]) -> dict[str, str]:
+    """The SHA-256 of each task's model tensors (:func:`torchmanifold.tensor_sha256`)."""
+    import torchmanifold
+
+    load, digest = torchmanifold.load, torchmanifold.tensor_sha256
+    return {k: digest(load(v.checkpoint)) for k, v in setups.items()}
+
+
 def run(
     cfg: ExperimentConfig,
     *,
@@ -106,7 +116,10 @@ def run(
 
     Returns:
         ``{"config", "setups", "records", "prepare_time_s", "total_time_s", "run_id",
-        "report"}``: the records are :func:`run_trial`'s plus ``trial``, in task, planner,
+        "numerics", "model_sha256", "report"}``: ``numerics`` is this process's
+        :func:`torchmanifold.numerics.describe` (the workers inherit it), ``model_sha256`` the
+        :func:`torchmanifold.tensor_sha256` of each task's manifold; the records are
+        :func:`run_trial`'s plus ``trial``, in task, planner,
         trial order; ``report`` is the report's path.
 
     Raises:
@@ -143,6 +156,8 @@ def run(
             "prepare_time_s": t_prep,
             "total_time_s": 0.0,
             "run_id": rs.run_id,
+            "numerics": numerics.describe(),
+            "model_sha256": model_hashes(setups),
             "runner": {
                 "backend": rc.backend,
                 "workers": rc.workers,
@@ -154,4 +169,4 @@ def run(
     return results
 
 
-__all__ = ["run", "prepare", "make_jobs", "job_id", "records_path"]
+__all__ = ["run", "prepare", "make_jobs", "job_id", "records_path", "model_hashes"]

@@ -341,6 +341,14 @@ def import_ray():
     return ray
 
 
+def _numerics_variables() -> tuple[str, ...]:
+    """The environment variables of the numerics policy (:mod:`torchmanifold.numerics`), which
+    spawned pool workers inherit and Ray actors get through ``runtime_env``."""
+    from torchmanifold.numerics import MODE_VARIABLE, PINNED
+
+    return (*PINNED.variables(), MODE_VARIABLE)
+
+
 class _RayWorkerActor:
     """A Ray actor holding one worker; set up once when the actor starts."""
 
@@ -392,14 +400,15 @@ class RayBackend(Backend):
         t0 = time.perf_counter()
         if not ray.is_initialized():
             kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": True}
+            names = _numerics_variables()  # the actors compute in this process's numerics
             if self.address is None:
                 kwargs["num_cpus"] = self.workers
-                names = ("PYTHONPATH", "OMP_NUM_THREADS")
-                env = {k: os.environ[k] for k in names if k in os.environ}
-                if env:
-                    kwargs["runtime_env"] = {"env_vars": env}
+                names = ("PYTHONPATH", "OMP_NUM_THREADS", *names)
             else:
                 kwargs["address"] = self.address
+            env = {k: os.environ[k] for k in names if k in os.environ}
+            if env:
+                kwargs["runtime_env"] = {"env_vars": env}
             ray.init(**kwargs)
             self._owns_session = True
         self._factory, self._context = _pickled(factory, context, "Ray")
