@@ -2,56 +2,65 @@
 
 Writes ``mrrt_kick_model.safetensors`` (the kick task's LSML, trained as the experiment trains
 it) and ``mrrt_kick_queries.npz`` (every query the planner asked, with the torch path's
-answers) next to this file. ``tests/torchmanifold/test_compiled.py`` replays them through both
-the torch and the compiled paths; ``benchmarks/bench_mrrt.py`` times them. Rerun only when the
-planner's queries change:
+answers) next to this file, with the numerics they were made in
+(:func:`torchmanifold.numerics.describe`: the mode, the CPU, torch's capability).
+``tests/torchmanifold/test_compiled.py`` replays them through both the torch and the compiled
+paths; ``benchmarks/bench_mrrt.py`` times them. It runs pinned (it re-executes itself under the
+pinned numerics), so the recording is the same on any x86-64 CPU. Rerun only when the planner's
+queries change:
 
     PYTHONPATH=. OMP_NUM_THREADS=1 .venv/bin/python tests/data/record_mrrt_queries.py
 """
 
 from __future__ import annotations
 
-import tempfile
-from pathlib import Path
+from torchmanifold import numerics
 
-import numpy as np
-import torch
+numerics.apply("pinned")  # before torch loads: may re-execute this script
 
-import torchmanifold
-from planners import ManifoldRRT, ManifoldRRTConfig, PlanningProblem
-from robots.experiments.config import ExperimentConfig
-from robots.experiments.table1 import prepare_task
-from robots.khr2hv import load as load_robot
-from robots.sim import RolloutEvaluator
+import json  # noqa: E402
+import tempfile  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+import torchmanifold  # noqa: E402
+from planners import ManifoldRRT, ManifoldRRTConfig, PlanningProblem  # noqa: E402
+from planners.space import TorchLSMLSpace  # noqa: E402
+from robots.experiments.config import ExperimentConfig  # noqa: E402
+from robots.experiments.table1 import prepare_task  # noqa: E402
+from robots.khr2hv import load as load_robot  # noqa: E402
+from robots.sim import RolloutEvaluator  # noqa: E402
 
 HERE = Path(__file__).parent
 
 
-class _Recorder:
-    """Wraps a planner's Projection and Snake; logs every query and the torch answer."""
+class _Recorder(TorchLSMLSpace):
+    """mRRT's torch space (the reference), logging every projection and nearest-node query with
+    the torch answers."""
 
-    def __init__(self, planner: ManifoldRRT, dx: float):
-        self.proj, self.snake, self.dx = planner.projection, planner.snake, dx
-        self.project: list = []
-        self.nearest: list = []
-        self.nodes = np.zeros((0, planner.model.ambient_dim))
+    def __init__(self, model, projection, snake, dx: float):
+        super().__init__(model, projection, snake)
+        self.dx = dx
+        self.projections: list = []
+        self.nearests: list = []
+        self.nodes = np.zeros((0, model.ambient_dim))
 
-    def __call__(self, x, start=None):
-        res = self.proj(x, start)
-        self.project.append(
-            (x[0].numpy().copy(), res.points[0].numpy().copy(), bool(res.converged[0]))
-        )
-        return res
+    def project(self, x):
+        point, ok = super().project(x)
+        self.projections.append((x.copy(), point.copy(), ok))
+        return point, ok
 
-    def nearest_fn(self, q, nodes):
-        res = self.snake.nearest(q, nodes)
-        n = nodes.numpy()
+    def nearest(self, query, nodes):
+        near = super().nearest(query, nodes)
+        n = np.asarray(nodes)
         assert np.array_equal(self.nodes[: min(len(n), len(self.nodes))], n[: len(self.nodes)])
         if len(n) > len(self.nodes):
             self.nodes = n.copy()
-        step = torchmanifold.walk(res.paths, self.dx).points[0]
-        self.nearest.append((q[0].numpy().copy(), len(n), int(res.index[0]), step.numpy()))
-        return res
+        step = self.walk(near.path, self.dx)
+        self.nearests.append((query.copy(), len(n), near.index, step.copy()))
+        return near
 
 
 def main(seeds: tuple[int, ...] = (0, 1, 2), max_iterations: int = 3000) -> None:
@@ -80,25 +89,15 @@ def main(seeds: tuple[int, ...] = (0, 1, 2), max_iterations: int = 3000) -> None
             seed=seed,
             manifold_tolerance=0.05,
         )
-        planner = ManifoldRRT(problem, evaluator, model, mc)
-        rec = _Recorder(planner, setup.step_size)
-
-        class _SnakeProxy:
-            def __getattr__(self, name, rec=rec):
-                return getattr(rec.snake, name)
-
-            def nearest(self, q, nodes, rec=rec):
-                return rec.nearest_fn(q, nodes)
-
-        planner.projection, planner.snake = rec, _SnakeProxy()
-        result = planner.solve()
+        rec = _Recorder(model, mc.projection, mc.snake, setup.step_size)
+        result = ManifoldRRT(problem, evaluator, model, mc, space=rec).solve()
         print(seed, result.status, result.metrics)
         offset = sum(len(n) for n in nodes)
-        for x, p, c in rec.project:
+        for x, p, c in rec.projections:
             out["px"].append(x)
             out["pp"].append(p)
             out["pc"].append(c)
-        for q, m, i, step in rec.nearest:
+        for q, m, i, step in rec.nearests:
             out["nq"].append(q)
             out["nm"].append(m)
             out["no"].append(offset)
@@ -124,6 +123,7 @@ def main(seeds: tuple[int, ...] = (0, 1, 2), max_iterations: int = 3000) -> None
         evaluator_time_s=np.array(ev_time),
         wall_time_s=np.array(wall),
         edge=np.stack([problem.start.numpy(), out["pp"][0]]),
+        numerics=np.array(json.dumps(numerics.describe())),
     )
     print(f"{len(out['px'])} projections, {len(out['nq'])} nearest queries, {iters} iterations")
 

@@ -12,6 +12,7 @@ import robots
 import torchmanifold
 from planners import RRT, FreeEvaluator, Goal, PlanningProblem, RandomStream, RRTConfig
 from robots import demonstrations
+from robots.experiments.trial import PlannerSettings
 from robots.sim.execution import relative_swing
 from robots.task_goals import (
     TaskGoalConfig,
@@ -64,7 +65,9 @@ def test_swing_pose_matches_mujoco(robot, kin, kick):
 def test_known_answer_between_two_training_points(robot, kin, kick):
     """Target: the foot of the manifold point halfway between two neighbouring training points
     of the swing, where the foot moves fastest. No training point is within 2 mm of it; the
-    solver gets within 1 mm, on the manifold."""
+    solver gets within 1 mm, on the manifold as mRRT measures it: the goal's distance from its
+    projection started at the nearest training point is the solver's own ``off_manifold``
+    figure, within the limit it was given (the goals experiment's: 0.9 of mRRT's tolerance)."""
     demos, model = kick
     q = torch.tensor(demos.original[::3])
     feet = swing_pose(kin, q)[0]
@@ -73,15 +76,24 @@ def test_known_answer_between_two_training_points(robot, kin, kick):
     target = _foot(kin, mid)
     anchors_err = (swing_pose(kin, model.anchors)[0] - torch.tensor(target)).norm(dim=1)
     assert anchors_err.min() > 2e-3, anchors_err.min()
-    cfg = TaskGoalConfig(static_check=False)
+    limit = 0.9 * PlannerSettings().manifold_tolerance
+    cfg = TaskGoalConfig(static_check=False, max_off_manifold=limit)
     r = solve_task_goal(robot, model, target, config=cfg, kinematics=kin)
     assert r.status == "ok", r.message
     assert r.error < 1e-3, r.error_mm
     np.testing.assert_allclose(r.swing_position, _foot(kin, r.q), atol=1e-12)
     assert r.error == pytest.approx(np.linalg.norm(r.swing_position - target))
-    # on the manifold: projecting the goal does not move it
-    back = torchmanifold.Projection(model)(torch.tensor(r.q)[None]).points[0].numpy()
-    assert np.abs(back - r.q).max() < 1e-4, np.abs(back - r.q).max()
+    assert r.off_manifold <= limit, (r.off_manifold, limit)
+    refused = [s for s in r.candidate_static if s.startswith("off the manifold")]
+    assert len(refused) == int((r.candidate_off_manifold > limit).sum())
+    # the solver's figure, measured again: two converged projections of the goal agree within
+    # the projection's stopping test, tol * scale + rtol * |x - x'| each (ProjectionConfig)
+    pc = cfg.projection
+    pr = torchmanifold.Projection(model, pc)(torch.tensor(r.q)[None])
+    assert bool(pr.converged[0])
+    off = float((pr.points[0] - torch.tensor(r.q)).norm())
+    slack = 2 * (pc.tol * float(model.neighbour_scale) + pc.rtol * off)
+    assert abs(off - r.off_manifold) <= slack, (off, r.off_manifold, slack)
 
 
 def test_demonstration_end_is_a_static_goal(robot, evaluator, kin, kick):

@@ -1,5 +1,13 @@
-"""The compiled single-query path equals the torch path on recorded mRRT planning queries."""
+"""The compiled single-query path equals the torch path on recorded mRRT planning queries.
 
+The recording holds the numerics it was made in (``numerics``: mode, CPU, torch capability).
+Pinned then and now (:mod:`torchmanifold.numerics`), the torch path reproduces it bit for bit on
+any x86-64 CPU. Otherwise (``MRRT_NUMERICS=native``, another code path) the torch path's answers
+are held to the recording by the same criterion as the compiled path is held to torch: ATOL, or
+NOISE times torch's own one-ulp spread on at most 1 % of the queries (the ill-conditioned ones).
+"""
+
+import json
 from pathlib import Path
 
 import numpy as np
@@ -7,7 +15,7 @@ import pytest
 import torch
 
 import torchmanifold
-from torchmanifold import Projection, ProjectionConfig, Snake, SnakeConfig, walk
+from torchmanifold import Projection, ProjectionConfig, Snake, SnakeConfig, numerics, walk
 from torchmanifold.compiled import CompiledManifold
 from torchmanifold.exceptions import InvalidArgumentError, TorchManifoldError
 
@@ -38,6 +46,19 @@ def compiled(kick):
     return CompiledManifold(kick[0], PROJ, SNAKE)
 
 
+def _bit_exact(qs) -> bool:
+    """Were the recording and this process both made in the pinned numerics?"""
+    made = json.loads(str(qs["numerics"]))
+    return made["mode"] == "pinned" and numerics.describe()["mode"] == "pinned"
+
+
+def test_the_recording_says_how_it_was_made(kick):
+    made = json.loads(str(kick[1]["numerics"]))
+    assert made["mode"] in numerics.MODES and made["cpu"] and made["torch_capability"]
+    if made["mode"] == "pinned":
+        assert made["torch_capability"] == "DEFAULT"  # ATEN_CPU_CAPABILITY=default
+
+
 def _maxdiff(a, b) -> float:
     """Largest difference, relative to the size of b where that exceeds 1."""
     a, b = np.asarray(a), np.asarray(b)
@@ -48,14 +69,21 @@ def _maxdiff(a, b) -> float:
 def test_recorded_projections_agree(kick, compiled):
     model, qs = kick
     proj = Projection(model, PROJ)
-    worst, n = 0.0, len(qs["project_x"])
+    exact = _bit_exact(qs)
+    worst, n, ill = 0.0, len(qs["project_x"]), []
     assert n >= 300
-    for x, rec in zip(qs["project_x"], qs["project_point"], strict=True):
+    for k, (x, rec) in enumerate(zip(qs["project_x"], qs["project_point"], strict=True)):
         ref = proj(torch.from_numpy(x)[None])
         p, ok, it = compiled.project(x)
         assert ok == bool(ref.converged[0]) and it == int(ref.iterations[0])
         worst = max(worst, _maxdiff(p, ref.points[0]))
-        assert _maxdiff(ref.points[0], rec) <= ATOL, "torch path moved since recording"
+        if exact:
+            assert np.array_equal(ref.points[0].numpy(), rec), f"query {k}: torch path moved"
+        elif (diff := _maxdiff(ref.points[0], rec)) > ATOL:
+            spread = _own_spread(lambda y: proj(torch.from_numpy(y)[None]).points[0].numpy(), x)
+            ill.append(f"query {k}: {diff:.3g} from the recording (own spread {spread:.3g})")
+            assert diff <= NOISE * spread, ill[-1]
+    assert len(ill) <= 0.01 * n, f"{len(ill)}/{n} over {ATOL:g}: {ill}"
     assert worst <= ATOL, f"max point difference {worst:.3g}"
     assert bool((~qs["project_converged"]).any()), "the record covers failed projections"
 
@@ -81,6 +109,7 @@ def test_recorded_nearest_and_walk_agree(kick, compiled):
     model, qs = kick
     snake = Snake(model, SNAKE, PROJ)
     dx = float(qs["dx"])
+    exact, dim = _bit_exact(qs), qs["nodes"].shape[1]
     n = len(qs["nearest_query"])
     assert n >= 300
     ill = []
@@ -97,6 +126,8 @@ def test_recorded_nearest_and_walk_agree(kick, compiled):
         ref, index = reference(q)
         i, dist, path = compiled.nearest(q, nodes.numpy())
         assert i == index == int(qs["nearest_index"][k]), f"query {k}: vertex differs"
+        if exact:
+            assert np.array_equal(ref[:dim], qs["walk_point"][k]), f"query {k}: torch moved"
         step = compiled.walk(path, dx)
         diff = max(
             _maxdiff(np.concatenate([step, path.ravel(), [dist]]), ref),
@@ -111,15 +142,26 @@ def test_recorded_nearest_and_walk_agree(kick, compiled):
 
 @needs_numba
 def test_goal_snakes_agree(kick, compiled):
-    """The goal test's snake: recorded steps to the last tree vertices."""
+    """The goal test's snake between recorded tree vertices: within ATOL, or (at most one of
+    them, or 1 %) within NOISE times torch's own one-ulp spread."""
     model, qs = kick
     snake = Snake(model, SNAKE, PROJ)
     a, b = qs["nodes"][:-20], qs["nodes"][20:]
     ref = snake(torch.from_numpy(a), torch.from_numpy(b))
-    for k in range(0, len(a), 15):
+    ks, ill = range(0, len(a), 15), []
+    for k in ks:
         path, length = compiled.snake(a[k], b[k])
-        assert abs(length - float(ref.lengths[k])) <= ATOL
-        assert _maxdiff(path, ref.paths[k]) <= ATOL
+        diff = max(abs(length - float(ref.lengths[k])), _maxdiff(path, ref.paths[k]))
+        if diff > ATOL:
+
+            def reference(x, k=k):
+                r = snake(torch.from_numpy(x)[None], torch.from_numpy(b[k])[None])
+                return np.concatenate([r.paths[0].numpy().ravel(), r.lengths.numpy()])
+
+            spread = _own_spread(reference, a[k])
+            ill.append(f"snake {k}: {diff:.3g} (torch's own spread {spread:.3g})")
+            assert diff <= NOISE * spread, ill[-1]
+    assert len(ill) <= max(1, 0.01 * len(ks)), f"{len(ill)}/{len(ks)} snakes over {ATOL:g}: {ill}"
 
 
 @needs_numba
