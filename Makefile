@@ -1,16 +1,26 @@
 # The README's two commands: `make run` (the main job, `mrrt table1`) and `make test` (the test suite).
 PY := .venv/bin/python
 
-.PHONY: run test test-slow lint bench setup
+# The numerics-sensitive tests, run again by `make test-second-cpu` under another code path.
+NUMERICS_TESTS := tests/torchmanifold tests/planners tests/robots/test_task_goals.py \
+	tests/robots/test_table1.py
+# A second CPU, simulated: the opt-out numerics with MKL's AVX2 branch and ATen's default kernels.
+SECOND_CPU := MRRT_NUMERICS=native MKL_CBWR=AVX2 ATEN_CPU_CAPABILITY=default
+
+.PHONY: run test test-slow test-second-cpu lint bench setup
 setup:
 	bash scripts/bootstrap.sh
 
 run: setup
 	$(PY) -m robots.experiments table1 $(ARGS)
 
+# pytest runs in mrrt's numerics (pinned unless MRRT_NUMERICS=native): tests/conftest.py
 test: setup
 	$(PY) -m ruff check .
 	$(PY) -m pytest -q
+
+test-second-cpu: setup
+	$(SECOND_CPU) $(PY) -m pytest -q $(NUMERICS_TESTS)
 
 test-slow: setup
 	$(PY) -m pytest -q -m slow

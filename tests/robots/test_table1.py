@@ -1,6 +1,14 @@
 """Table 1 through the sweep runner: the same records on 1 and 2 workers, --out checked before
-any training, results swapped in as one set, an interrupted run resumed; and (slow) the default
-run reproduces the README's Table 1."""
+any training, results swapped in as one set, an interrupted run resumed; a 1-trial run
+reproduces trial 0 of the README's run; and (slow) the default run reproduces the README's
+Table 1.
+
+Both reproductions are bit-for-bit claims of the pinned numerics (torchmanifold.numerics) and
+hold on any x86-64 CPU. In native numerics the models and trees differ in the last bits from
+one CPU or MKL branch to another, and the README's table is then only statistically equal (its
+"What is bit-identical where"); those tests then check what holds in any numerics and skip the
+comparison, saying so.
+"""
 
 import json
 import re
@@ -12,8 +20,11 @@ from robots.experiments import ExperimentConfig, table1
 from robots.experiments import report as report_mod
 from robots.runner import OutputDirError, strip_timings
 from robots.runner.results import read_result_set
+from torchmanifold import numerics
 
 README = Path(__file__).parents[2] / "README.md"
+TRIAL0 = Path(__file__).parents[1] / "data" / "table1_trial0.json"
+PINNED = numerics.describe()["mode"] == "pinned"
 
 
 @pytest.fixture(scope="module")
@@ -101,11 +112,47 @@ def readme_table1() -> str:
 @pytest.mark.slow
 def test_default_run_reproduces_the_readme_table(tmp_path):
     """A fresh default run (3 tasks x 2 planners x 10 trials, 2 workers) gives the README's
-    Table 1 cell for cell, the planning-time row (a timing) excluded."""
+    Table 1 cell for cell, the planning-time row (a timing) excluded, from models with the
+    README's tensor hashes."""
+    if not PINNED:
+        pytest.skip("the README's table is bit-for-bit only in the pinned numerics")
     expected = [r for r in _markdown_table(readme_table1()) if r[0] != report_mod.TIME_ROW]
     res = table1.run(ExperimentConfig(out=tmp_path / "table1", render=False), progress=False)
+    assert res["model_sha256"] == readme_hashes()
     table = report_mod.table_markdown(res["records"], tuple(res["setups"]))
     got = [r for r in _markdown_table(table) if r[0] != report_mod.TIME_ROW]
     pairs = zip(got, expected, strict=False)
     diff = [f"{g[0]}: ours {g[1:]}, README {e[1:]}" for g, e in pairs if g != e]
     assert got == expected, "\n".join(diff) or f"rows: ours {len(got)}, README {len(expected)}"
+
+
+def readme_hashes() -> dict[str, str]:
+    """The models' tensor hashes that the README's Table 1 block lists."""
+    return dict(re.findall(r"(\w+) `([0-9a-f]{64})`", readme_table1()))
+
+
+def test_one_trial_reproduces_trial_0_of_the_readme_run(tmp_path):
+    """Trial 0 of every cell of the README's run (tests/data/table1_trial0.json, written with
+    the README block by scripts/readme_table1.py): the same models and records, timings aside,
+    in the pinned numerics; a complete table in any numerics."""
+    want = json.loads(TRIAL0.read_text())
+    assert want["model_sha256"] == readme_hashes()  # the record and the README: one run
+    cfg = ExperimentConfig(trials=1, out=tmp_path / "t", cache_dir=tmp_path / "m", render=False)
+    res = table1.run(cfg, progress=False)
+    assert [(r["task"], r["planner"]) for r in res["records"]] == [
+        (r["task"], r["planner"]) for r in want["records"]
+    ]
+    table = report_mod.table_markdown(res["records"], tuple(res["setups"]))
+    assert "nan" not in table and all(r["n_samples"] > 0 for r in res["records"])
+    assert res["numerics"]["mode"] == numerics.describe()["mode"]
+    if not (PINNED and want["numerics"]["mode"] == "pinned"):
+        pytest.skip(
+            f"bit-for-bit only in the pinned numerics (here {res['numerics']['mode']}, recorded "
+            f"{want['numerics']['mode']}): the table is then only statistically equal"
+        )
+    assert res["model_sha256"] == want["model_sha256"]
+    got = strip_timings(res["records"])
+    diff = [
+        f"{g['task']} {g['planner']}" for g, w in zip(got, want["records"], strict=True) if g != w
+    ]
+    assert not diff, f"records differ from the README run's trial 0: {diff}"
