@@ -36,13 +36,17 @@ def test_projection_idempotent(sphere, sphere_model):
 @settings(max_examples=15, deadline=None)
 @given(st.integers(0, 10_000), st.floats(0.0, 0.3))
 def test_projected_point_is_fixed_point(sphere, sphere_model, seed, dist):
-    """Property: a converged projection projects onto itself from the nearest-anchor start."""
+    """Property: a converged projection, projected again from itself, stays where it is: its
+    tangential residual is zero there, so the stopping test holds before any step. (From the
+    nearest training point instead it may land elsewhere by more than rounding: the learned
+    tangent field is not integrable, and how far depends on the code path's last bits.)"""
     x = normal_offsets(sphere, sphere.sample(4, seed=seed), dist, seed=seed + 1)
     proj = Projection(sphere_model)
     p = proj(x)
     ok = p.converged
-    again = proj(p.points[ok])
-    assert_close(again.points, p.points[ok], atol=5e-3 * sphere_model.neighbour_scale)
+    again = proj(p.points[ok], start=p.points[ok])
+    assert bool(again.converged.all()) and not bool(again.iterations.any())
+    assert torch.equal(again.points, p.points[ok])
 
 
 def test_projection_converges_almost_everywhere_at_025(sphere, sphere_model):
