@@ -67,10 +67,16 @@ class HeadlessBrowser:
         self._dir = tempfile.mkdtemp(prefix="mrrt-chromium-")
         self._n = 0
         self._events: list[str] = []
+        from torchmanifold.numerics import PINNED
+
+        # the browser is not part of the computation: it gets its CPU's own code paths (with
+        # glibc's AVX2 and FMA masked, its software WebGL draws almost nothing)
+        env = {k: v for k, v in os.environ.items() if k not in PINNED.variables()}
         self._proc = subprocess.Popen(
             [exe, *FLAGS, f"--window-size={width},{height}", "--remote-debugging-port=0",
              f"--user-data-dir={self._dir}", "about:blank"],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+            env=env,
         )  # fmt: skip
         try:
             port = self._devtools_port(start_timeout)
