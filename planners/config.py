@@ -85,7 +85,9 @@ class ManifoldRRTConfig(RRTConfig):
         projection: projection of random points (and snake chords) onto the manifold.
         snake: snakes of GEODESIC_D, STEP and the goal test.
         manifold_tolerance: start and goal must lie within this distance of the learned
-            manifold [configuration units]; None means the problem's goal tolerance.
+            manifold [configuration units]; None means the problem's goal tolerance where it
+            is in configuration units (a configuration goal), else ``step_size`` (a
+            task-space goal's tolerance is in its own units, e.g. metres).
         backend: how the manifold is computed: "torch" (torchmanifold's modules, the
             reference), "compiled" (``torchmanifold.compiled``; an error where unavailable) or
             "auto", the default (compiled when the model is on the CPU in float64 and the

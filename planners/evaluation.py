@@ -38,11 +38,21 @@ class Evaluator(Protocol):
 
 @dataclass
 class GuardedEvaluation:
-    """An evaluation result together with the time spent in the evaluator [s]."""
+    """An evaluation result together with the time spent in the evaluator [s].
+
+    Attributes:
+        valid: (B,) bool.
+        reasons: B strings, "ok" or why not.
+        seconds: time spent in the evaluator [s].
+        result: the evaluator's own result object (what else it reports, e.g. a rollout's
+            end support, for :meth:`planners.Goal.check_arrival`), or None where the
+            evaluator failed.
+    """
 
     valid: torch.Tensor
     reasons: list[str]
     seconds: float
+    result: object | None = None
 
 
 def evaluate_guarded(
@@ -96,7 +106,7 @@ def evaluate_guarded(
     reasons = [
         "evaluator returned NaN" if n else r for r, n in zip(reasons, nan.tolist(), strict=True)
     ]
-    return GuardedEvaluation(valid, reasons, dt)
+    return GuardedEvaluation(valid, reasons, dt, res)
 
 
 class TimeoutEvaluator:

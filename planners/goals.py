@@ -6,6 +6,11 @@ tolerance`` and ``accept(q)`` holds. ``distance`` is the goal's own: a
 metric; mRRT: the geodesic, a snake length), so its tolerance is a distance in the space the
 planner steps in, the same units as the step size. A task-space goal may measure in its own
 units (e.g. metres of end-effector error) and ignore the space.
+
+How a found path ends: at the vertex that satisfies the goal the planner connects to the
+goal's own :meth:`Goal.configuration` (where it has one) by steps judged like every edge; the
+edge that arrives there must also pass :meth:`Goal.check_arrival` (e.g. the support phase a
+rollout ends in). The path's last vertex is then the goal configuration itself.
 """
 
 from __future__ import annotations
@@ -38,6 +43,10 @@ class Goal(ABC):
         tolerance: the largest satisfying :meth:`distance` [the goal's units], > 0.
     """
 
+    configuration_units: bool = False
+    """Whether :attr:`tolerance` is in the planner's configuration units (a distance in its
+    space), so that it may also bound how far start and goal lie from a manifold."""
+
     def __init__(self, tolerance: float) -> None:
         tol = tolerance
         if (
@@ -69,6 +78,12 @@ class Goal(ABC):
         """Extra acceptance beyond the distance (default: always)."""
         return True
 
+    def check_arrival(self, evaluation: object) -> str:
+        """Judge the edge that arrives at :meth:`configuration` from what the evaluator
+        reported about it (its own result object for that one expansion, or None where the
+        evaluator failed): "ok", or why the arrival does not count (default: "ok")."""
+        return "ok"
+
     def is_satisfied(self, q: np.ndarray, space: Space) -> bool:
         """q lies within tolerance of the goal and is accepted."""
         tol = self.tolerance
@@ -95,12 +110,21 @@ class ConfigurationGoal(Goal):
         q: (D,) the goal configuration.
         tolerance: the goal tolerance in the planner's metric (cRRT: its weighted L1/L2 metric;
             mRRT: geodesic length) [configuration units].
-        accept: optional extra acceptance ``accept(q: (D,) ndarray) -> bool`` (e.g. the end
-            support of a task); None accepts everything within tolerance.
+        accept: optional extra acceptance ``accept(q: (D,) ndarray) -> bool``; None accepts
+            everything within tolerance.
+        arrival: optional judge of the edge arriving at q, ``arrival(evaluation) -> str``
+            ("ok" or why not) given the evaluator's result for that edge (e.g. the end support
+            of a task: :class:`robots.sim.support.EndSupport`); None accepts every valid edge.
     """
 
+    configuration_units = True
+
     def __init__(
-        self, q, tolerance: float, accept: Callable[[np.ndarray], bool] | None = None
+        self,
+        q,
+        tolerance: float,
+        accept: Callable[[np.ndarray], bool] | None = None,
+        arrival: Callable[[object], str] | None = None,
     ) -> None:
         super().__init__(tolerance)
         t = torch.as_tensor(q, dtype=torch.float64).detach().cpu()
@@ -109,10 +133,12 @@ class ConfigurationGoal(Goal):
         if not bool(torch.isfinite(t).all()):
             i = int((~torch.isfinite(t)).nonzero()[0])
             raise InvalidProblemError(f"goal[{i}] is not finite: {t[i].item()}")
-        if accept is not None and not callable(accept):
-            raise InvalidProblemError(f"accept must be callable; got {type(accept).__name__}")
+        for name, f in (("accept", accept), ("arrival", arrival)):
+            if f is not None and not callable(f):
+                raise InvalidProblemError(f"{name} must be callable; got {type(f).__name__}")
         self.q = t.numpy().copy()
         self._accept = accept
+        self._arrival = arrival
 
     def distance(self, q, space):
         return space.distance(q, self.q)
@@ -125,6 +151,9 @@ class ConfigurationGoal(Goal):
 
     def accept(self, q):
         return True if self._accept is None else bool(self._accept(q.copy()))
+
+    def check_arrival(self, evaluation):
+        return "ok" if self._arrival is None else str(self._arrival(evaluation))
 
     def sample(self, rng):
         return self.q.copy()

@@ -42,8 +42,9 @@ class ManifoldRRT(TreePlanner):
         space: the manifold space (default: ``lsml_space(model, ..., config.backend)``).
 
     Raises:
-        InvalidProblemError: the model's D differs from the problem's, or start or a
-            configuration goal lies farther than ``manifold_tolerance`` from the manifold.
+        InvalidProblemError: the model's D differs from the problem's, or start or the goal's
+            configuration lies farther than ``manifold_tolerance`` from the manifold (None:
+            the goal's tolerance where it is in configuration units, else ``step_size``).
     """
 
     name = "mRRT"
@@ -72,7 +73,9 @@ class ManifoldRRT(TreePlanner):
         gq = problem.goal.configuration()
         if gq is not None:
             ends.append(("goal", gq))
-        limit = cfg.manifold_tolerance or problem.tolerance
+        limit = cfg.manifold_tolerance
+        if limit is None:  # the goal's tolerance only where it is a distance in this space
+            limit = problem.tolerance if problem.goal.configuration_units else cfg.step_size
         off = _off_manifold(space, np.stack([e for _, e in ends]))
         for (name, _), dist in zip(ends, off, strict=True):
             if dist > limit:

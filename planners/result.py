@@ -33,6 +33,9 @@ class PlanMetrics:
         n_degenerate: iterations whose step had zero length (sample on a tree vertex).
         wall_time_s: total planning time [s].
         evaluator_time_s: time spent inside the evaluator [s].
+        n_connections: connections tried from a vertex that passed the goal test to the goal
+            configuration (their evaluated steps are counted in ``n_samples``).
+        n_connection_failures: those that failed (the search went on).
     """
 
     path_length: int
@@ -45,6 +48,8 @@ class PlanMetrics:
     n_degenerate: int
     wall_time_s: float
     evaluator_time_s: float
+    n_connections: int = 0
+    n_connection_failures: int = 0
 
     @property
     def overhead_s(self) -> float:
@@ -57,8 +62,8 @@ class PlanResult:
     """A planning run.
 
     Attributes:
-        status: how it ended; ``success`` means the last vertex is within tolerance of the goal.
-        path: (T, D) vertices from the start to the last vertex added (when unsuccessful, to
+        status: how it ended; ``success`` means the path reaches the goal (see ``end``).
+        path: (T, D) vertices from the start to the goal configuration (when unsuccessful, to
             the vertex of least goal lower bound: the chord distance for mRRT).
         vertices: (V, D) tree vertices in insertion order; vertices[0] is the start.
         parents: (V,) long, parent index of each vertex (-1 for the root).
@@ -66,6 +71,11 @@ class PlanResult:
         metrics: the paper's metrics and timing.
         invalid_reasons: count of each reason of the invalid expansions.
         planner: "cRRT" or "mRRT".
+        end: how the path ends: "connected" (its last vertex is the goal configuration,
+            reached by a judged connection from a vertex within tolerance), "within
+            tolerance" (a goal without a configuration: the last vertex satisfies it),
+            "connection failed" (unsuccessful: vertices met the tolerance but no connection
+            to the goal passed) or "not reached" (unsuccessful: none met the tolerance).
     """
 
     status: PlanStatus
@@ -76,6 +86,7 @@ class PlanResult:
     metrics: PlanMetrics
     invalid_reasons: Counter = field(default_factory=Counter)
     planner: str = ""
+    end: str = "not reached"
 
     @property
     def success(self) -> bool:

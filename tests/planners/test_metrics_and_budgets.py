@@ -62,11 +62,15 @@ def test_iteration_budget():
 
 
 def test_start_within_tolerance_succeeds_at_once():
+    """No iteration: the start meets the tolerance and one judged step connects it to the goal."""
     p = PlanningProblem(
         torch.tensor([0.0]), torch.tensor([0.01]), torch.tensor([-1.0]), torch.tensor([1.0]), 0.05
     )
     res = RRT(p, FreeEvaluator()).solve()
-    assert res.success and res.metrics.tree_size == 1 and res.metrics.n_samples == 0
+    m = res.metrics
+    assert res.success and res.end == "connected"
+    assert (m.iterations, m.tree_size, m.n_samples, m.n_connections) == (0, 2, 1, 1)
+    assert res.path[-1].tolist() == [0.01]
 
 
 def test_smoothness_of_a_cubic_is_zero():
