@@ -21,14 +21,21 @@ import mujoco
 import numpy as np
 import torch
 
-from planners import PlanningProblem, neighbour_step_size
+from planners import ConfigurationGoal, PlanningProblem, neighbour_step_size
 from torchmanifold import LSMLConfig
 
 from ..demonstrations import Task, as_task
 from ..demonstrations.data import DATA_DIR
 from ..exceptions import RobotError
 from ..runner import Job, Worker
-from ..sim import ExecutionConfig, RolloutConfig, RolloutEvaluator, execute, relative_swing
+from ..sim import (
+    EndSupport,
+    ExecutionConfig,
+    RolloutConfig,
+    RolloutEvaluator,
+    execute,
+    relative_swing,
+)
 from ..sim.support import BySide
 from . import backends
 from .cache import load_or_train
@@ -332,6 +339,20 @@ def smoothness(path: np.ndarray) -> float:
     return float((rmse[moving] / r[moving]).mean())
 
 
+def task_goal(q, tolerance: float, end_support: str | None) -> ConfigurationGoal:
+    """The goal of a task's trial: within ``tolerance`` of q [rad] in the planner's metric,
+    and, where the task names an end support, arrived at in that support phase (the rollout
+    of the edge into q reports it: :class:`robots.sim.EndSupport`).
+
+    Args:
+        q: (dim,) goal configuration [rad].
+        tolerance: goal tolerance in the planner's metric [rad].
+        end_support: "double", "left", "right", or None (any).
+    """
+    arrival = None if end_support is None else EndSupport(end_support)
+    return ConfigurationGoal(np.asarray(q, dtype=np.float64), tolerance, arrival=arrival)
+
+
 def run_trial(
     setup: TaskSetup,
     planner: str,
@@ -363,7 +384,8 @@ def run_trial(
 
     Returns:
         A JSON-serialisable dict: ``task``, ``planner``, ``seed``, ``settings``, ``goal``,
-        ``status``, ``success``, the paper's metrics (``path_length``, ``n_samples``,
+        ``status``, ``success``, ``end`` (how the path ends: :attr:`planners.PlanResult.end`),
+        ``n_connection_failures``, the paper's metrics (``path_length``, ``n_samples``,
         ``tree_size``, ``n_invalid``, ``smoothness`` (see :func:`smoothness`)), ``iterations``,
         ``n_projection_failures``, ``goal_distance``, ``invalid_reasons``, ``path``, timings
         ``planning_time_s``, ``evaluator_time_s``; with ``execution`` also ``executable``,
@@ -385,10 +407,9 @@ def run_trial(
     t = lambda v: torch.tensor(v, dtype=torch.float64)  # noqa: E731
     problem = PlanningProblem(
         t(setup.start),
-        t(goal_q),
+        task_goal(goal_q, settings.tolerance_steps * dx, setup.end_support),
         t(setup.lower),
         t(setup.upper),
-        settings.tolerance_steps * dx,
         names=tuple(robot.planning_joints),
     )
     result = backend(problem, evaluator, setup, settings, seed, {} if models is None else models)
@@ -412,6 +433,8 @@ def run_trial(
         "planning_time_s": m.wall_time_s,
         "evaluator_time_s": m.evaluator_time_s,
         "goal_distance": result.goal_distance,
+        "end": result.end,
+        "n_connection_failures": m.n_connection_failures,
         "invalid_reasons": dict(sorted(result.invalid_reasons.items())),
         "path": result.path.tolist(),
     }
@@ -539,6 +562,7 @@ __all__ = [
     "TaskSetup",
     "prepare_task",
     "run_trial",
+    "task_goal",
     "swing_position",
     "smoothness",
     "TrialWorker",

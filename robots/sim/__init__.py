@@ -21,7 +21,7 @@ from .kinematics import Kinematics
 from .model import FootSpec, PlacementResult, Robot, RobotSpec
 from .rollout import FULL, RolloutConfig, RolloutEvaluator, RolloutResult, state_offset
 from .servo import StepResponse, servo_targets, step_response
-from .support import SIDES, SUPPORT, BySide, Support, SupportThresholds
+from .support import SIDES, SUPPORT, BySide, EndSupport, Support, SupportThresholds
 
 __all__ = [
     "ExecutionConfig",
@@ -38,6 +38,7 @@ __all__ = [
     "FootSpec",
     "PlacementResult",
     "Support",
+    "EndSupport",
     "SupportThresholds",
     "SUPPORT",
     "SIDES",

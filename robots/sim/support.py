@@ -125,4 +125,35 @@ class SupportThresholds:
 
 SUPPORT = SupportThresholds()
 
-__all__ = ["Support", "SIDES", "BySide", "SupportThresholds", "SUPPORT"]
+
+class EndSupport:
+    """A planner goal's arrival check (:meth:`planners.Goal.check_arrival`): the edge into the
+    goal must end in a support phase, as the rollout that judged it reports it.
+
+    Args:
+        support: the phase the task ends in ("double", "left", "right"; "l"/"r" too).
+
+    Called with the evaluator's result for the one arriving edge (a
+    :class:`robots.sim.RolloutResult`, or anything with a ``support`` list; None where the
+    evaluator failed), it returns "ok" or "wrong support: <got> (the task ends in <want>)".
+    """
+
+    def __init__(self, support) -> None:
+        s = Support.parse(support)
+        if s is Support.NONE:
+            raise InvalidConfigurationError("an end support must be 'double', 'left' or 'right'")
+        self.support = s
+
+    def __call__(self, evaluation) -> str:
+        got = getattr(evaluation, "support", None)
+        if not got:
+            return f"no support reported (the task ends in {self.support})"
+        if Support.parse(got[0]) is not self.support:
+            return f"wrong support: {got[0]} (the task ends in {self.support})"
+        return "ok"
+
+    def __repr__(self) -> str:
+        return f"EndSupport({self.support.value!r})"
+
+
+__all__ = ["Support", "SIDES", "BySide", "SupportThresholds", "SUPPORT", "EndSupport"]
