@@ -12,6 +12,13 @@ step; the targets then pass the emulated velocity clamp of :mod:`robots.sim.serv
 for ``speed_fraction <= 1``, kept so that a hand-made trajectory cannot command faster than
 the servos can move). After the last vertex the targets are held for ``hold_time``.
 
+Servo sag compensation (``ExecutionConfig.compensate``, on by default): under load a servo
+stops short of its command by tau / kp. Each vertex's command is then the vertex plus the
+offset that holds the robot at it (:func:`robots.sim.compensation.servo_offsets`: the
+steady-state actuator torques measured in MuJoCo, divided by kp); the offsets are
+interpolated between vertices like the vertices. The path itself, and so the configurations
+the joints are to reach, is unchanged; ``compensate=False`` commands the bare vertices.
+
 The robot starts at rest, placed on its foot at the first vertex exactly as
 :class:`RolloutEvaluator` places an expansion's start, and runs the whole trajectory as
 one MuJoCo rollout: no re-placement between segments. The evaluator's own judge
@@ -34,6 +41,7 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 
 from ..exceptions import InvalidConfigurationError, RobotError
+from .compensation import learn_landing, servo_offsets
 from .model import Robot
 from .rollout import FULL, RolloutConfig, RolloutEvaluator, state_offset
 from .support import BySide, Support
@@ -52,15 +60,37 @@ class ExecutionConfig:
         min_segment_time: shortest segment [s] (0.05 s: ten 5 ms control steps).
         hold_time: time the last vertex is held after the motion, for "did not settle" [s].
         max_speed: the servos' velocity clamp [rad/s]; None: the robot's (``Robot.max_speed``).
+        compensate: command each vertex plus the offset that holds the robot there against
+            its load (see the module docstring); False: command the bare vertices.
+        compensation_iterations: rounds of the offsets' fixed point (>= 1; 3 leave about
+            2e-4 rad median joint error on the shipped step).
+        compensation_settle_time: time each round holds a vertex before its torques are
+            read [s].
+        landing_iterations: corrections of the landing from the measured swing-foot error
+            (:func:`robots.sim.compensation.learn_landing`; with ``compensate`` only; 0: off).
     """
 
     speed_fraction: float = 0.5
     min_segment_time: float = 0.05
     hold_time: float = 0.5
     max_speed: float | None = None
+    compensate: bool = True
+    compensation_iterations: int = 3
+    compensation_settle_time: float = 0.3
+    landing_iterations: int = 3
 
     def __post_init__(self) -> None:
-        for name in ("speed_fraction", "min_segment_time", "hold_time", "max_speed"):
+        if not isinstance(self.compensate, bool):
+            raise InvalidConfigurationError(
+                f"compensate must be True or False; got {self.compensate!r}"
+            )
+        for name, least in (("compensation_iterations", 1), ("landing_iterations", 0)):
+            it = getattr(self, name)
+            if isinstance(it, bool) or not isinstance(it, int) or it < least:
+                raise InvalidConfigurationError(f"{name} must be an integer >= {least}; got {it!r}")
+        names = ("speed_fraction", "min_segment_time", "hold_time", "max_speed",
+                 "compensation_settle_time")  # fmt: skip
+        for name in names:
             v = getattr(self, name)
             if name == "max_speed" and v is None:
                 continue
@@ -89,6 +119,9 @@ class TimedTrajectory:
         vertex_times: (T,) time each vertex is commanded to be reached [s].
         dt: control period [s] (the model's timestep).
         config: the timing settings.
+        offsets: (T, J) the servo sag compensation added to each vertex's command (static
+            offsets, plus any landing correction) [rad], or None (the bare vertices were
+            commanded).
     """
 
     time: np.ndarray
@@ -99,6 +132,13 @@ class TimedTrajectory:
     vertex_times: np.ndarray
     dt: float
     config: ExecutionConfig
+    offsets: np.ndarray | None = None
+
+    @property
+    def start(self) -> np.ndarray:
+        """(J,) the physical start pose of all actuated joints: the first vertex (row 0 of
+        ``targets`` less its compensation) [rad]."""
+        return self.targets[0] if self.offsets is None else self.targets[0] - self.offsets[0]
 
     @property
     def n_segments(self) -> int:
@@ -163,13 +203,17 @@ class ExecutionResult:
         return None if self.task_error is None else 1e3 * self.task_error
 
 
-def time_path(robot: Robot, path, config: ExecutionConfig | None = None) -> TimedTrajectory:
+def time_path(
+    robot: Robot, path, config: ExecutionConfig | None = None, offsets=None
+) -> TimedTrajectory:
     """Time a planned path for execution (see the module docstring for the timing model).
 
     Args:
         robot: the robot (its timestep, joint names and servo limits).
         path: (T, dim) planning configurations, T >= 2 [rad].
         config: timing settings.
+        offsets: (T, J) command offsets per vertex [rad] to use as they are; None: the static
+            sag compensation where ``config.compensate``, else none.
 
     Returns:
         A :class:`TimedTrajectory`.
@@ -186,20 +230,32 @@ def time_path(robot: Robot, path, config: ExecutionConfig | None = None) -> Time
     dt = float(robot.model.opt.timestep)
     max_speed = robot.max_speed if cfg.max_speed is None else cfg.max_speed
     speed = cfg.speed_fraction * max_speed
-    rows, seg = [path[0][None]], [np.zeros(1, dtype=int)]
+    commands = robot.full(path)  # (T, J)
+    if offsets is None and cfg.compensate:
+        offsets = servo_offsets(
+            robot, path, cfg.compensation_iterations, cfg.compensation_settle_time
+        )
+    if offsets is not None:
+        offsets = np.asarray(offsets, dtype=float)
+        if offsets.shape != commands.shape or not np.isfinite(offsets).all():
+            raise InvalidConfigurationError(
+                f"offsets must be finite of shape {commands.shape}; got {offsets.shape}"
+            )
+        commands = commands + offsets
+    rows, seg = [commands[0][None]], [np.zeros(1, dtype=int)]
     vertex_steps = [0]
     for i in range(len(path) - 1):
         a, b = path[i], path[i + 1]
         duration = max(cfg.min_segment_time, float(np.abs(b - a).max()) / speed)
         n = max(1, math.ceil(duration / dt - 1e-9))
         frac = np.arange(1, n + 1)[:, None] / n
-        rows.append(a + frac * (b - a))  # (n, dim)
+        rows.append(commands[i] + frac * (commands[i + 1] - commands[i]))  # (n, J)
         seg.append(np.full(n, i))
         vertex_steps.append(vertex_steps[-1] + n)
     n_hold = math.ceil(cfg.hold_time / dt - 1e-9)
-    rows.append(np.repeat(path[-1][None], n_hold, axis=0))
+    rows.append(np.repeat(commands[-1][None], n_hold, axis=0))
     seg.append(np.full(n_hold, len(path) - 1))
-    targets = _clamp(robot.full(np.concatenate(rows)), dt, max_speed, robot.servo_gain)
+    targets = _clamp(np.concatenate(rows), dt, max_speed, robot.servo_gain)
     n_rows = len(targets)
     return TimedTrajectory(
         time=np.arange(n_rows) * dt,
@@ -210,6 +266,7 @@ def time_path(robot: Robot, path, config: ExecutionConfig | None = None) -> Time
         vertex_times=np.array(vertex_steps) * dt,
         dt=dt,
         config=cfg,
+        offsets=offsets,
     )
 
 
@@ -248,8 +305,23 @@ def execute(
         end_support: optional support phase the motion must end in ("double", "left",
             "right"), e.g. ``robots.demonstrations.TASKS[task].end_support``.
     """
-    traj = time_path(robot, path, config)
-    return execute_trajectory(robot, traj, evaluator, target, stance, end_support)
+    cfg = config or ExecutionConfig()
+    traj = time_path(robot, path, cfg)
+    if not (cfg.compensate and cfg.landing_iterations):
+        return execute_trajectory(robot, traj, evaluator, target, stance, end_support)
+    own = evaluator is None
+    ev = evaluator or RolloutEvaluator(robot, RolloutConfig(nthread=1))
+    try:
+        return learn_landing(
+            robot,
+            traj,
+            lambda t: execute_trajectory(robot, t, ev, target, stance, end_support),
+            stance,
+            cfg.landing_iterations,
+        )[1]
+    finally:
+        if own:
+            ev.close()
 
 
 def execute_trajectory(
@@ -312,11 +384,11 @@ def execute_trajectory(
 
 def _run(robot, traj: TimedTrajectory, ev, target, stance, end_support) -> ExecutionResult:
     m = robot.model
-    q0 = traj.targets[0, robot.planning_index]
-    placed = robot.place_on_foot(q0)
+    start = traj.start
+    placed = robot.place_on_foot(start[robot.planning_index])
     d = mujoco.MjData(m)
     r0 = robot.root_qpos
-    d.qpos[:] = robot.qpos(traj.targets[0], placed.qpos[r0 : r0 + 7])
+    d.qpos[:] = robot.qpos(start, placed.qpos[r0 : r0 + 7])
     d.qvel[:] = 0
     init = np.empty(mujoco.mj_stateSize(m, FULL))
     iq = state_offset(m, mujoco.mjtState.mjSTATE_QPOS)
@@ -426,6 +498,7 @@ def save_trajectory(trajectory: TimedTrajectory, path) -> tuple[Path, Path]:
         "path": trajectory.path.tolist(),
         "vertex_times": trajectory.vertex_times.tolist(),
         "n_rows": len(trajectory.time),
+        "offsets": None if trajectory.offsets is None else trajectory.offsets.tolist(),
     }
     tmp_json = json_path.with_name(f".{json_path.name}.tmp")
     tmp_json.write_text(json.dumps(meta, indent=1))
@@ -463,6 +536,7 @@ def load_trajectory(path) -> TimedTrajectory:
         vertex_times=np.array(meta["vertex_times"], dtype=float),
         dt=float(meta["dt"]),
         config=ExecutionConfig(**meta["config"]),
+        offsets=None if meta.get("offsets") is None else np.array(meta["offsets"], dtype=float),
     )
 
 

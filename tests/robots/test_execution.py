@@ -83,8 +83,11 @@ def test_wrong_end_support_is_reported(robot, evaluator):
 
 def test_timing_respects_speed_and_minimum(robot, evaluator):
     path = _demo_path("kick")
-    cfg = ExecutionConfig(speed_fraction=0.4, min_segment_time=0.08, hold_time=0.3)
+    cfg = ExecutionConfig(
+        speed_fraction=0.4, min_segment_time=0.08, hold_time=0.3, compensate=False
+    )
     t = time_path(robot, path, cfg)
+    assert t.offsets is None
     dt = robot.model.opt.timestep
     assert t.dt == dt and t.targets.shape == (len(t.time), len(robot.joint_names))
     speed = np.abs(np.diff(t.targets, axis=0)).max() / dt
@@ -180,3 +183,47 @@ def test_filmstrip_and_gif_from_the_physical_motion(robot, evaluator, tmp_path):
     assert iio.imread(tmp_path / "s.png").shape == (96, 3 * 96, 3)
     assert iio.imread(tmp_path / "s.gif").shape[0] == len(frames)
     assert np.abs(frames[0].astype(int) - frames[len(frames) // 2].astype(int)).mean() > 0.5
+
+
+def test_compensation_commands_vertex_plus_offset(robot):
+    """With compensation on, each vertex is commanded plus its sag offset, and the offsets
+    are what holding the vertex costs: tau / kp, a few hundredths of a radian, never zero."""
+    path = _demo_path("step")
+    cfg = ExecutionConfig(landing_iterations=0)
+    t = time_path(robot, path, cfg)
+    dt = robot.model.opt.timestep
+    rows = t.targets[np.round(t.vertex_times / dt).astype(int)]
+    np.testing.assert_allclose(rows, robot.full(path) + t.offsets, atol=1e-12)
+    assert t.start == pytest.approx(robot.full(path[0]), abs=1e-12)
+    size = np.abs(t.offsets[:, robot.planning_index]).max(1)  # (T,)
+    assert (size > 1e-3).all() and size.max() < 0.1, size
+    assert np.all(robot.full(path) + t.offsets <= robot.upper + 1e-12)
+    assert np.all(robot.full(path) + t.offsets >= robot.lower - 1e-12)
+
+
+@pytest.mark.parametrize("task", ["step", "backstep"])
+def test_compensation_brings_the_demonstration_closer(robot, evaluator, task):
+    """The control: the same demonstration replayed with the bare vertices commanded and with
+    the compensation; the physical end joints and the swing foot land closer to the last
+    vertex with it (measured on the shipped files: 4.4 -> 2.0 mm step, 5.4 -> 1.5 backstep)."""
+    from robots.experiments.trial import swing_position
+
+    path = _demo_path(task)
+    want = demonstrations.TASKS[task].end_support
+    target = swing_position(robot, path[-1], "r")
+    off = execute(robot, path, ExecutionConfig(compensate=False), evaluator, target, "r", want)
+    on = execute(robot, path, ExecutionConfig(), evaluator, target, "r", want)
+    assert off.valid and on.valid, (off.reason, on.reason)
+    assert on.task_error < 0.6 * off.task_error, (on.task_error, off.task_error)
+    assert on.task_error < 3e-3, on.task_error
+    dq_on = np.abs(on.end_q - path[-1]).max()
+    dq_off = np.abs(off.end_q - path[-1]).max()
+    assert dq_on < dq_off, (dq_on, dq_off)
+
+
+def test_compensation_offsets_survive_export(robot, tmp_path):
+    t = time_path(robot, _demo_path("kick"), ExecutionConfig(landing_iterations=0))
+    save_trajectory(t, tmp_path / "k.csv")
+    back = load_trajectory(tmp_path / "k.csv")
+    np.testing.assert_array_equal(back.offsets, t.offsets)
+    np.testing.assert_array_equal(back.start, t.start)
