@@ -25,10 +25,16 @@ projection started at the nearest training point, which is what mRRT measures
 (``ManifoldRRTConfig.manifold_tolerance``). ``max_off_manifold`` refuses such candidates (as not
 reached); ``projection_start="anchor"`` projects every step from the nearest training point
 instead, and "auto" tries "previous", then "anchor". Every result reports ``off_manifold``.
+The defaults are the safe ones: "auto", and ``max_off_manifold`` at
+:data:`MANIFOLD_MARGIN` times the experiments' mRRT ``manifold_tolerance``
+(:meth:`TaskGoalConfig.for_mrrt` ties it to another one). Among the candidates that pass, the
+least foot error wins (any error below ``tol`` counts as ``tol``), ties going to the one
+nearest the manifold.
 
 Expected failures are a status in the result, not an exception: "unreachable" (no start got
-within ``reach_tol``; the message says "unreachable: best error X mm") or "unstable" (some
-reached, none passed the static check). :meth:`TaskGoalResult.raise_for_status` turns them into
+within ``reach_tol`` on the manifold; the message says "unreachable: best error X mm on the
+manifold", the best candidate that mRRT would accept) or "unstable" (some reached, none passed
+the static check). :meth:`TaskGoalResult.raise_for_status` turns them into
 :class:`UnreachableGoalError` / :class:`UnstableGoalError` for callers that prefer exceptions.
 """
 
@@ -46,10 +52,16 @@ from torchmanifold import LSML, Projection, ProjectionConfig
 
 from .exceptions import InvalidConfigurationError, RobotError
 from .khr2hv import Humanoid
-from .sim import Kinematics, RolloutEvaluator
+from .sim import EndSupport, Kinematics, RolloutEvaluator
 
 SUPPORTS = ("double", "left", "right")
 PROJECTION_STARTS = ("previous", "anchor", "auto")
+MRRT_MANIFOLD_TOLERANCE = 0.05
+"""mRRT's ``manifold_tolerance`` in the experiments
+(``robots.experiments.PlannerSettings.manifold_tolerance``) [rad]; a test keeps them equal."""
+MANIFOLD_MARGIN = 0.9
+"""A goal must lie within this fraction of mRRT's ``manifold_tolerance`` of the manifold (a
+margin, so that mRRT's own check never refuses it)."""
 
 
 class UnreachableGoalError(RobotError):
@@ -82,16 +94,18 @@ class TaskGoalConfig:
         yaw_weight: weight of the yaw error when a target yaw is given [m/rad].
         static_check: run the evaluator's static check (placement stable, support phase).
         projection: settings of the projection back onto the manifold after each step.
-        projection_start: where each step's projection starts: "previous" (the iterate before
-            the step: the goal is reached by tangential moves from a training point) or
-            "anchor" (the nearest training point, as :class:`torchmanifold.Projection` does by
-            default and as mRRT checks that its goal is on the manifold; the reachable set
-            is then patched together from the anchors' neighbourhoods and the solver can stall
-            a few mm short), or "auto" ("previous", then "anchor" if that found no goal; the
-            result with a goal, else the one with the smaller error).
+        projection_start: where each step's projection starts (default "auto"):
+            "previous" (the iterate before the step: the goal is reached by tangential moves
+            from a training point), "anchor" (the nearest training point, as
+            :class:`torchmanifold.Projection` does by default and as mRRT checks that its goal
+            is on the manifold; the reachable set is then patched together from the anchors'
+            neighbourhoods and the solver can stall a few mm short), or "auto" ("previous",
+            then "anchor" if that found no goal; the result with a goal, else the one with the
+            smaller error).
         max_off_manifold: refuse a candidate whose distance from its own projection (started
             at the nearest training point: mRRT's ``manifold_tolerance`` check) exceeds this
-            [rad]; None: no such check.
+            [rad] (default ``MANIFOLD_MARGIN * MRRT_MANIFOLD_TOLERANCE`` = 0.045); None: no
+            such check.
     """
 
     n_starts: int = 8
@@ -103,8 +117,14 @@ class TaskGoalConfig:
     yaw_weight: float = 0.05
     static_check: bool = True
     projection: ProjectionConfig = field(default_factory=ProjectionConfig)
-    projection_start: str = "previous"
-    max_off_manifold: float | None = None
+    projection_start: str = "auto"
+    max_off_manifold: float | None = MANIFOLD_MARGIN * MRRT_MANIFOLD_TOLERANCE
+
+    @classmethod
+    def for_mrrt(cls, manifold_tolerance: float, **kw) -> TaskGoalConfig:
+        """The safe settings for an mRRT of this ``manifold_tolerance`` [rad]: the off-manifold
+        limit at ``MANIFOLD_MARGIN`` of it; other fields as given or by default."""
+        return cls(max_off_manifold=MANIFOLD_MARGIN * manifold_tolerance, **kw)
 
     def __post_init__(self) -> None:
         if self.projection_start not in PROJECTION_STARTS:
@@ -162,6 +182,9 @@ class TaskGoalResult:
         time_s: wall time [s].
         projection_start: the projection start the result was found with ("previous" or
             "anchor"; see :class:`TaskGoalConfig`).
+        target: (3,) the target asked for [m].
+        target_yaw: the yaw asked for [rad], or None.
+        end_support: the support phase asked for, or None.
     """
 
     status: str
@@ -181,6 +204,9 @@ class TaskGoalResult:
     iterations: int
     time_s: float
     projection_start: str = "previous"
+    target: np.ndarray | None = None
+    target_yaw: float | None = None
+    end_support: str | None = None
 
     @property
     def success(self) -> bool:
@@ -238,6 +264,10 @@ def solve_task_goal(
 ) -> TaskGoalResult:
     """A configuration on the learned manifold whose swing sole reaches a target.
 
+    In four parts: the checks of the arguments (:func:`_check_arguments`), the least-squares
+    loop on the manifold (:func:`_least_squares`), the static check of the candidates that
+    reach the target (:func:`_static_check`) and the choice among them (:func:`_choose`).
+
     Args:
         robot: the humanoid.
         model: the task's learned manifold (D = 10 planning joints).
@@ -247,7 +277,7 @@ def solve_task_goal(
         end_support: the support phase the goal must be in ("double", "left", "right"), or
             None to accept any; e.g. ``robots.demonstrations.TASKS[task].end_support``.
         evaluator: for the static check; default a fresh ``RolloutEvaluator``.
-        config: solver settings.
+        config: solver settings (default :class:`TaskGoalConfig`: the safe ones).
         kinematics: optional :class:`Kinematics` to reuse (float64).
 
     Returns:
@@ -258,19 +288,7 @@ def solve_task_goal(
     """
     t0 = time.perf_counter()
     cfg = config or TaskGoalConfig()
-    target = np.asarray(target, dtype=float)
-    if target.shape != (3,) or not np.isfinite(target).all():
-        raise InvalidConfigurationError(f"target must be a finite (3,) array [m]; got {target}")
-    if stance not in ("l", "r"):
-        raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
-    if end_support is not None and end_support not in SUPPORTS:
-        raise InvalidConfigurationError(
-            f"end_support must be one of {SUPPORTS} or None; got {end_support!r}"
-        )
-    if model.ambient_dim != 10:
-        raise InvalidConfigurationError(
-            f"the model must live in the 10 planning joints; got D={model.ambient_dim}"
-        )
+    target = _check_arguments(model, target, stance, end_support)
     kin = kinematics or Kinematics(robot)
     if cfg.projection_start == "auto":
         args = (robot, model, target, target_yaw, stance, end_support, evaluator)
@@ -286,6 +304,90 @@ def solve_task_goal(
         best = min(first, second, key=rank)
         best.time_s = time.perf_counter() - t0
         return best
+    fit = _least_squares(robot, model, kin, target, target_yaw, stance, cfg)
+    r = len(fit.x)
+    lim = cfg.max_off_manifold
+    near = fit.errors <= cfg.reach_tol
+    on = np.ones(r, bool) if lim is None else fit.off <= lim
+    static = ["not reached"] * r
+    for i in np.flatnonzero(near & ~on):
+        static[i] = f"off the manifold: {fit.off[i]:.3g} rad (limit {lim:.3g})"
+    supports = [""] * r
+    _static_check(robot, evaluator, cfg, fit.x, near & on, end_support, static, supports)
+    best, status, message = _choose(fit, near & on, on, static, cfg)
+    yaw_b = float(fit.yaw[best])
+    yaw_err = None
+    if target_yaw is not None:
+        yaw_err = abs(math.atan2(math.sin(yaw_b - target_yaw), math.cos(yaw_b - target_yaw)))
+    return TaskGoalResult(
+        status=status,
+        message=message,
+        q=fit.x[best],
+        swing_position=fit.pos[best].copy(),
+        swing_yaw=yaw_b,
+        error=float(fit.errors[best]),
+        yaw_error=yaw_err,
+        support=supports[best],
+        manifold_residual=float(fit.residual[best]),
+        off_manifold=float(fit.off[best]),
+        candidates=fit.x,
+        candidate_errors=fit.errors,
+        candidate_static=static,
+        candidate_off_manifold=fit.off,
+        iterations=fit.iterations,
+        time_s=time.perf_counter() - t0,
+        projection_start=cfg.projection_start,
+        target=target.copy(),
+        target_yaw=target_yaw,
+        end_support=end_support,
+    )
+
+
+def _check_arguments(model: LSML, target, stance: str, end_support: str | None) -> np.ndarray:
+    """The target as a (3,) float array, after checking every argument of the solver."""
+    target = np.asarray(target, dtype=float)
+    if target.shape != (3,) or not np.isfinite(target).all():
+        raise InvalidConfigurationError(f"target must be a finite (3,) array [m]; got {target}")
+    if stance not in ("l", "r"):
+        raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
+    if end_support is not None and end_support not in SUPPORTS:
+        raise InvalidConfigurationError(
+            f"end_support must be one of {SUPPORTS} or None; got {end_support!r}"
+        )
+    if model.ambient_dim != 10:
+        raise InvalidConfigurationError(
+            f"the model must live in the 10 planning joints; got D={model.ambient_dim}"
+        )
+    return target
+
+
+@dataclass
+class _Fit:
+    """The least-squares loop's end points.
+
+    Attributes:
+        x: (R, 10) every start's end point [rad].
+        errors: (R,) their foot errors [m].
+        pos: (R, 3) their swing-sole positions in the stance frame [m].
+        yaw: (R,) their swing-sole yaws [rad].
+        off: (R,) their distances from their projections started at the nearest training
+            point [rad].
+        residual: (R,) tangential residual of each one's last projection [rad].
+        iterations: iterations run.
+    """
+
+    x: np.ndarray
+    errors: np.ndarray
+    pos: np.ndarray
+    yaw: np.ndarray
+    off: np.ndarray
+    residual: np.ndarray
+    iterations: int
+
+
+def _least_squares(robot, model, kin, target, target_yaw, stance, cfg) -> _Fit:
+    """Damped Gauss-Newton on the manifold from the R training points whose feet are
+    nearest the target (the module docstring's method)."""
     dtype = kin.dtype
     tgt = torch.tensor(target, dtype=dtype)
     lo = torch.tensor(robot.planning_lower, dtype=dtype)
@@ -351,78 +453,80 @@ def solve_task_goal(
         pos, yaw = swing_pose(kin, x, stance)
         perr = (pos - tgt).norm(dim=1)
         off = (proj(x).points - x).norm(dim=1)  # mRRT's check: projected from the nearest anchor
-    xs = x.numpy().copy()
-    perr_np = perr.numpy().copy()
-    off_np = off.numpy().copy()
-    near = perr_np <= cfg.reach_tol
-    on = np.ones(r, bool) if cfg.max_off_manifold is None else off_np <= cfg.max_off_manifold
-    reached = near & on
-    static = ["not reached"] * r
-    for i in np.flatnonzero(near & ~on):
-        static[i] = f"off the manifold: {off_np[i]:.3g} rad (limit {cfg.max_off_manifold:.3g})"
-    supports = [""] * r
-    if cfg.static_check and reached.any():
-        own = evaluator is None
-        ev = evaluator or RolloutEvaluator(robot)
-        try:
-            ids = np.flatnonzero(reached)
-            res = ev.evaluate(xs[ids], xs[ids])
-        finally:
-            if own:
-                ev.close()
-        for k, i in enumerate(ids):
-            supports[i] = res.support[k]
-            if res.reasons[k] != "ok":
-                static[i] = res.reasons[k]
-            elif end_support is not None and res.support[k] != end_support:
-                static[i] = f"wrong support: {res.support[k]} (the task ends in {end_support})"
-            else:
-                static[i] = "ok"
-    elif reached.any():
-        static = ["ok" if ok else s for ok, s in zip(reached, static, strict=True)]
+    return _Fit(
+        x=x.numpy().copy(),
+        errors=perr.numpy().copy(),
+        pos=pos.numpy().copy(),
+        yaw=yaw.numpy().copy(),
+        off=off.numpy().copy(),
+        residual=man_res.numpy().copy(),
+        iterations=it,
+    )
+
+
+def _static_check(robot, evaluator, cfg, xs, reached, end_support, static, supports) -> None:
+    """Fill ``static`` and ``supports`` (R each) for the reached candidates: placed at q with
+    the servos held at q, the evaluator's verdict and the support phase it ends in."""
+    if not reached.any():
+        return
+    ids = np.flatnonzero(reached)
+    if not cfg.static_check:
+        for i in ids:
+            static[i] = "ok"
+        return
+    own = evaluator is None
+    ev = evaluator or RolloutEvaluator(robot)
+    try:
+        res = ev.evaluate(xs[ids], xs[ids])
+    finally:
+        if own:
+            ev.close()
+    for k, i in enumerate(ids):
+        supports[i] = str(res.support[k])
+        if res.reasons[k] != "ok":
+            static[i] = res.reasons[k]
+        elif end_support is not None and res.support[k] != end_support:
+            static[i] = f"wrong support: {res.support[k]} (the task ends in {end_support})"
+        else:
+            static[i] = "ok"
+
+
+def _choose(fit: _Fit, reached, on, static, cfg) -> tuple[int, str, str]:
+    """(index, status, message) of the goal among the candidates.
+
+    The least error wins, an error below ``cfg.tol`` counting as ``tol`` (converged starts
+    are equally good), and ties go to the one nearest the manifold (least ``off``).
+    """
+    rank = np.maximum(fit.errors, cfg.tol)
+
+    def pick(ids: np.ndarray) -> int:
+        return int(ids[np.lexsort((fit.off[ids], rank[ids]))[0]])
+
     passing = np.flatnonzero(np.array(static) == "ok")
     if len(passing):
-        best = int(passing[np.argmin(perr_np[passing])])
-        status, message = "ok", "ok"
-    elif reached.any():
-        best = int(np.flatnonzero(reached)[np.argmin(perr_np[reached])])
-        status = "unstable"
+        return pick(passing), "ok", "ok"
+    if reached.any():
+        why = ", ".join(sorted({static[i] for i in np.flatnonzero(reached)}))
         message = (
-            "unstable: every configuration reaching the target fails the static check ("
-            + (", ".join(sorted({static[i] for i in np.flatnonzero(reached)})))
-            + ")"
+            f"unstable: every configuration reaching the target fails the static check ({why})"
         )
-    else:
-        pool = np.flatnonzero(on) if on.any() else np.arange(r)
-        best = int(pool[np.argmin(perr_np[pool])])
-        status = "unreachable"
-        message = f"unreachable: best error {1e3 * perr_np[best]:.1f} mm"
-        if not on[best]:
+        return pick(np.flatnonzero(reached)), "unstable", message
+    if on.any():  # the best candidate mRRT would accept
+        best = pick(np.flatnonzero(on))
+        message = f"unreachable: best error {1e3 * fit.errors[best]:.1f} mm on the manifold"
+        if cfg.max_off_manifold is not None:
             message += (
-                f", {off_np[best]:.3g} rad off the manifold (limit {cfg.max_off_manifold:.3g})"
+                f" (within {cfg.max_off_manifold:.3g} rad of it; {fit.off[best]:.3g} rad off)"
             )
-    yaw_b = float(yaw[best])
-    yaw_err = None
-    if target_yaw is not None:
-        yaw_err = abs(math.atan2(math.sin(yaw_b - target_yaw), math.cos(yaw_b - target_yaw)))
-    return TaskGoalResult(
-        status=status,
-        message=message,
-        q=xs[best],
-        swing_position=pos[best].numpy().copy(),
-        swing_yaw=yaw_b,
-        error=float(perr_np[best]),
-        yaw_error=yaw_err,
-        support=supports[best],
-        manifold_residual=float(man_res[best]),
-        off_manifold=float(off_np[best]),
-        candidates=xs,
-        candidate_errors=perr_np,
-        candidate_static=static,
-        candidate_off_manifold=off_np,
-        iterations=it,
-        time_s=time.perf_counter() - t0,
-        projection_start=cfg.projection_start,
+        return best, "unreachable", message
+    best = int(np.argmin(fit.off))
+    return (
+        best,
+        "unreachable",
+        (
+            f"unreachable: no candidate within {cfg.max_off_manifold:.3g} rad of the manifold; "
+            f"the nearest is {fit.off[best]:.3g} rad off with error {1e3 * fit.errors[best]:.1f} mm"
+        ),
     )
 
 
@@ -433,7 +537,9 @@ class TaskSpaceGoal(Goal):
     ``distance`` is in metres of foot error, not radians, whatever the planner's space;
     ``sample`` draws one of the goal configurations the solver found and checked (on the
     manifold, statically stable, in the task's support phase), so the planner's goal bias grows
-    the tree toward configurations that reach the target.
+    the tree toward configurations that reach the target. Its :meth:`configuration` is the
+    first sample, the solved goal: a planner connects the vertex that meets the tolerance to
+    it, so a path ends on the solved goal itself.
 
     Args:
         robot: the humanoid.
@@ -443,6 +549,8 @@ class TaskSpaceGoal(Goal):
         stance: the stance foot, "l" or "r".
         kinematics: optional :class:`Kinematics` to reuse.
         accept: optional extra acceptance ``accept(q: (dim,) ndarray) -> bool``.
+        end_support: the support phase the edge into the goal must end in, as its rollout
+            reports it (:class:`robots.sim.EndSupport`), or None (any).
     """
 
     def __init__(
@@ -454,6 +562,7 @@ class TaskSpaceGoal(Goal):
         stance: str = "r",
         kinematics: Kinematics | None = None,
         accept=None,
+        end_support: str | None = None,
     ) -> None:
         if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
             raise InvalidConfigurationError(
@@ -469,19 +578,21 @@ class TaskSpaceGoal(Goal):
         self.samples = np.asarray(robot.check(np.atleast_2d(samples), "samples"), dtype=float)
         self.stance = stance
         self._accept = accept
+        self._arrival = None if end_support is None else EndSupport(end_support)
 
     @classmethod
     def from_result(
         cls,
         robot: Humanoid,
         result: TaskGoalResult,
-        target,
+        target=None,
         tolerance: float | None = None,
         kinematics: Kinematics | None = None,
         stance: str = "r",
     ) -> TaskSpaceGoal:
         """The goal region of a solved target: samples are the candidates that passed (the
-        solved goal first); tolerance defaults to the larger of 3 mm and the solved error.
+        solved goal first); tolerance defaults to the larger of 3 mm and the solved error;
+        the target and the end support default to the result's.
 
         Raises:
             UnreachableGoalError, UnstableGoalError: the result's status is not "ok".
@@ -490,7 +601,11 @@ class TaskSpaceGoal(Goal):
         ok = [i for i, s in enumerate(result.candidate_static) if s == "ok"]
         samples = np.concatenate([result.q[None], result.candidates[ok]])
         tol = max(3e-3, result.error) if tolerance is None else tolerance
-        return cls(robot, target, samples, tol, stance, kinematics)
+        target = result.target if target is None else target
+        if target is None:
+            raise InvalidConfigurationError("the result keeps no target: give one")
+        return cls(robot, target, samples, tol, stance, kinematics,
+                   end_support=result.end_support)  # fmt: skip
 
     def foot_errors(self, q) -> np.ndarray:
         """Foot errors |p(q) - target| of (B, dim) or (dim,) configurations: (B,) [m]."""
@@ -506,6 +621,13 @@ class TaskSpaceGoal(Goal):
     def accept(self, q) -> bool:
         return True if self._accept is None else bool(self._accept(q))
 
+    def check_arrival(self, evaluation) -> str:
+        return "ok" if self._arrival is None else self._arrival(evaluation)
+
+    def configuration(self) -> np.ndarray:
+        """(dim,) the solved goal (the first sample) [rad]."""
+        return self.samples[0].copy()
+
     def sample(self, rng) -> np.ndarray:
         """One goal configuration (dim,) [rad], drawn uniformly from the samples with the
         planner's random stream."""
@@ -514,6 +636,8 @@ class TaskSpaceGoal(Goal):
 
 
 __all__ = [
+    "MANIFOLD_MARGIN",
+    "MRRT_MANIFOLD_TOLERANCE",
     "TaskSpaceGoal",
     "TaskGoalConfig",
     "TaskGoalResult",

@@ -336,7 +336,7 @@ def _plan(args) -> int:
     import torchmanifold
     from torchmanifold.io import atomic_path
 
-    from ..task_goals import solve_task_goal
+    from ..task_goals import TaskGoalConfig, solve_task_goal
     from .trial import PlannerSettings, prepare_task, run_trial, sampling_box
 
     # every check on the arguments first
@@ -389,6 +389,7 @@ def _plan(args) -> int:
                 stance=stance,
                 end_support=end_support,
                 evaluator=ev,
+                config=TaskGoalConfig.for_mrrt(settings.manifold_tolerance),
             )
             line = f"task-space goal {target} m: {res.message}"
             if res.success:

@@ -140,9 +140,7 @@ class GoalsConfig:
     def solver_config(self) -> TaskGoalConfig:
         if self.solver is not None:
             return self.solver
-        return TaskGoalConfig(
-            projection_start="auto", max_off_manifold=0.9 * self.settings.manifold_tolerance
-        )
+        return TaskGoalConfig.for_mrrt(self.settings.manifold_tolerance)
 
 
 @dataclass(frozen=True)

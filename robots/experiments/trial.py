@@ -37,6 +37,7 @@ from ..sim import (
     relative_swing,
 )
 from ..sim.support import BySide
+from ..task_goals import MRRT_MANIFOLD_TOLERANCE
 from . import backends
 from .cache import load_or_train
 
@@ -75,7 +76,7 @@ class PlannerSettings:
     max_iterations: int = 3000
     tolerance_steps: float = 1.0
     crrt_norm: int = 2
-    manifold_tolerance: float = 0.05
+    manifold_tolerance: float = MRRT_MANIFOLD_TOLERANCE
     backend: str = "auto"
     sampling: str = "box"
     max_time_s: float | None = None

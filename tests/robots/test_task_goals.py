@@ -10,7 +10,16 @@ import torch
 
 import robots
 import torchmanifold
-from planners import RRT, FreeEvaluator, Goal, PlanningProblem, RandomStream, RRTConfig
+from planners import (
+    RRT,
+    Goal,
+    ManifoldRRT,
+    ManifoldRRTConfig,
+    PlanningProblem,
+    RandomStream,
+    RRTConfig,
+    neighbour_step_size,
+)
 from robots import demonstrations
 from robots.sim.execution import relative_swing
 from robots.task_goals import (
@@ -18,6 +27,8 @@ from robots.task_goals import (
     TaskSpaceGoal,
     UnreachableGoalError,
     UnstableGoalError,
+    _choose,
+    _Fit,
     solve_task_goal,
     swing_pose,
 )
@@ -102,7 +113,8 @@ def test_target_off_the_manifold_is_unreachable(robot, evaluator, kin, kick):
     target = _foot(kin, demos.goal) + np.array([0.05, 0.0, 0.0])  # 5 cm beyond the kick
     r = solve_task_goal(robot, model, target, evaluator=evaluator, kinematics=kin)
     assert r.status == "unreachable" and not r.success
-    assert re.fullmatch(r"unreachable: best error \d+\.\d mm", r.message), r.message
+    assert re.match(r"unreachable: best error \d+\.\d mm on the manifold", r.message), r.message
+    assert r.off_manifold <= TaskGoalConfig().max_off_manifold  # the best one mRRT would take
     assert r.error > TaskGoalConfig().reach_tol
     assert float(r.message.split()[3]) == pytest.approx(r.error_mm, abs=0.05)
     with pytest.raises(UnreachableGoalError, match="unreachable") as e:
@@ -176,10 +188,9 @@ def test_a_planner_reaches_a_task_space_goal(robot, kin, kick, evaluator):
     t = lambda v: torch.as_tensor(np.asarray(v, dtype=float))  # noqa: E731
     allq = np.concatenate(demos.trajectories)
     problem = PlanningProblem(t(demos.start), goal, t(allq.min(0) - 0.1), t(allq.max(0) + 0.1))
-    res = RRT(
-        problem, FreeEvaluator(), RRTConfig(step_size=0.1, seed=0, max_iterations=2000)
-    ).solve()
-    assert res.success
+    res = RRT(problem, evaluator, RRTConfig(step_size=0.1, seed=0, max_iterations=2000)).solve()
+    assert res.success and res.end == "connected", (res.status, res.end)
+    assert np.abs(res.path[-1].numpy() - r.q).max() <= 1e-9  # it ends on the solved goal
     assert goal.foot_errors(res.path[-1].numpy())[0] <= goal.tolerance
 
 
@@ -194,8 +205,8 @@ def test_goal_off_the_planners_manifold_is_refused(robot, kin, kick):
     def off(q):
         return float(np.linalg.norm(proj(torch.tensor(q)[None]).points[0].numpy() - q))
 
-    free = solve_task_goal(robot, model, target, config=TaskGoalConfig(static_check=False),
-                           kinematics=kin)  # fmt: skip
+    loose = TaskGoalConfig(static_check=False, projection_start="previous", max_off_manifold=None)
+    free = solve_task_goal(robot, model, target, config=loose, kinematics=kin)
     assert free.success, free.message
     assert free.off_manifold == pytest.approx(off(free.q), abs=1e-9)
     reached = free.candidate_errors <= TaskGoalConfig().reach_tol
@@ -209,9 +220,74 @@ def test_goal_off_the_planners_manifold_is_refused(robot, kin, kick):
             assert r.projection_start == "anchor" and r.error <= cfg.reach_tol
             assert off(r.q) <= limit, off(r.q)
         else:
-            assert "off the manifold" in r.message, r.message
+            assert "of the manifold" in r.message or "on the manifold" in r.message, r.message
             assert all(s.startswith("off the manifold") for s in r.candidate_static
                        if s != "not reached"), r.candidate_static  # fmt: skip
     for bad in ({"projection_start": "nearest"}, {"max_off_manifold": 0.0}):
         with pytest.raises(robots.InvalidConfigurationError, match=next(iter(bad))):
             TaskGoalConfig(**bad)
+
+
+def test_mrrt_reaches_a_task_space_goal(robot, kin, kick, evaluator):
+    """mRRT plans to a task-space goal (metres): its start check is in radians (the step size,
+    not the goal's 3 mm), and its path ends on the solved goal, in the task's end support."""
+    demos, model = kick
+    target = _foot(kin, demos.goal) + np.array([0.0, 0.004, 0.0])
+    r = solve_task_goal(
+        robot, model, target, end_support="right", evaluator=evaluator, kinematics=kin
+    )
+    assert r.success, r.message
+    np.testing.assert_array_equal(r.target, target)
+    goal = TaskSpaceGoal.from_result(robot, r, kinematics=kin)  # the result keeps its target
+    np.testing.assert_array_equal(goal.configuration(), r.q)
+    t = lambda v: torch.as_tensor(np.asarray(v, dtype=float))  # noqa: E731
+    allq = np.concatenate(demos.trajectories)
+    problem = PlanningProblem(t(demos.start), goal, t(allq.min(0) - 0.1), t(allq.max(0) + 0.1))
+    dx = neighbour_step_size(model, [torch.tensor(q[::3]) for q in demos.trajectories])
+    cfg = ManifoldRRTConfig(step_size=dx, seed=0, max_iterations=2000)
+    planner = ManifoldRRT(problem, evaluator, model, cfg)
+    res = planner.solve()
+    assert res.success and res.end == "connected", (res.status, res.end, res.invalid_reasons)
+    assert np.abs(res.path[-1].numpy() - r.q).max() <= 1e-9
+    assert goal.foot_errors(res.path[-1].numpy())[0] == pytest.approx(r.error, abs=1e-12)
+    last = evaluator.evaluate(res.path[-2][None], res.path[-1][None])
+    assert last.reasons == ["ok"] and last.support == ["right"]
+
+
+def test_safe_defaults_are_tied_to_mrrt():
+    from robots.experiments import PlannerSettings
+
+    cfg = TaskGoalConfig()
+    assert cfg.projection_start == "auto"
+    assert cfg.max_off_manifold == pytest.approx(0.9 * PlannerSettings().manifold_tolerance)
+    assert TaskGoalConfig.for_mrrt(0.02).max_off_manifold == pytest.approx(0.018)
+
+
+def _fit(errors, off):
+    n = len(errors)
+    return _Fit(np.zeros((n, 10)), np.array(errors), np.zeros((n, 3)), np.zeros(n),
+                np.array(off), np.zeros(n), 1)  # fmt: skip
+
+
+def test_choice_breaks_ties_on_the_off_manifold_distance():
+    """Two converged candidates (errors below tol) are equally good: the one nearer the
+    manifold wins; a candidate above tol loses to both whatever its distance."""
+    cfg = TaskGoalConfig()
+    fit = _fit([1e-4, 5e-5, 1e-3], [0.01, 0.03, 0.0])
+    ok = np.ones(3, bool)
+    best, status, _ = _choose(fit, ok, ok, ["ok"] * 3, cfg)
+    assert (best, status) == (0, "ok")
+    fit = _fit([1e-4, 5e-5, 1e-3], [0.03, 0.01, 0.0])
+    assert _choose(fit, ok, ok, ["ok"] * 3, cfg)[0] == 1
+
+
+def test_unreachable_reports_the_best_candidate_on_the_manifold():
+    """The nearest miss is off the manifold: the message reports the best one on it."""
+    cfg = TaskGoalConfig()
+    fit = _fit([0.004, 0.02], [0.2, 0.01])  # the 4 mm one is 0.2 rad off
+    on = fit.off <= cfg.max_off_manifold
+    best, status, msg = _choose(fit, np.zeros(2, bool), on, ["not reached"] * 2, cfg)
+    assert (best, status) == (1, "unreachable")
+    assert msg.startswith("unreachable: best error 20.0 mm on the manifold"), msg
+    best, _, msg = _choose(fit, np.zeros(2, bool), np.zeros(2, bool), ["not reached"] * 2, cfg)
+    assert "no candidate within" in msg and best == 1, msg
