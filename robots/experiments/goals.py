@@ -22,6 +22,11 @@ the target); two inner values are interpolation targets. ``--together`` holds a 
 out of one training set instead. ``--quick``: one interpolation target and the upper
 extrapolation target per task, 2 trials, 1000 iterations.
 
+Lateral targets (:data:`LATERAL`, kind "lateral"), beside the length family: the nominal
+demonstration's final swing-sole position moved sideways (y, stance frame) by about +-10 mm,
+a direction no demonstration varies; planned on the manifold of the whole family (nothing held
+out). ``--quick`` keeps the +10 mm one; ``--no-lateral`` drops them.
+
 Outputs (one :class:`robots.runner.ResultSet`): ``trials.csv`` (one row per task x target x
 planner x trial), ``targets.csv`` and ``goals.json`` (the split, the target, the solver's status
 and error per target), ``goals.png`` (success, executable rate and physical error against the
@@ -53,7 +58,7 @@ from .trial import PlannerSettings, TaskSetup, TrialWorker, execution_config, pr
 
 TASKS = ("step", "kick", "backstep")
 PLANNERS = ("cRRT", "mRRT")
-KINDS = ("interpolation", "extrapolation")
+KINDS = ("interpolation", "extrapolation", "lateral")
 
 HOLDOUT: dict[str, tuple[float, ...]] = {
     "step": (0.015, 0.025, 0.04, 0.05),
@@ -68,6 +73,10 @@ QUICK_HOLDOUT: dict[str, tuple[float, ...]] = {
     "backstep": (0.04, 0.05),
 }
 """``--quick``: one interpolation and the upper extrapolation target per task (default ones)."""
+
+LATERAL: tuple[float, ...] = (-0.01, 0.01)
+"""Sideways offsets of the lateral targets from the nominal demonstration's end [m]."""
+QUICK_LATERAL: tuple[float, ...] = (0.01,)
 
 COLUMNS = (
     "task", "target", "kind", "planner", "trial", "success", "executable", "task_error_mm",
@@ -94,8 +103,10 @@ class GoalsConfig:
         planners: planner names in the registry.
         execution: the continuous execution's timing settings (fields of
             :class:`~robots.sim.ExecutionConfig` as a dict; ``{}``: defaults).
-        solver: the goal solver's settings; ``max_off_manifold`` defaults to 0.9 times
+        solver: the goal solver's settings; default ``TaskGoalConfig.for_mrrt`` of
             ``settings.manifold_tolerance`` (a goal that mRRT would refuse is no goal).
+        lateral: sideways offsets [m] of the lateral targets (every task; :data:`LATERAL`);
+            ``()``: none.
         bound_margin: see :func:`robots.experiments.prepare_task`.
         bound_floor: see :func:`robots.experiments.prepare_task` [rad].
     """
@@ -111,8 +122,16 @@ class GoalsConfig:
     solver: TaskGoalConfig | None = None
     bound_margin: float = 0.5
     bound_floor: float = 0.1
+    lateral: tuple[float, ...] = LATERAL
 
     def __post_init__(self) -> None:
+        lat = tuple(self.lateral)
+        if len(set(lat)) != len(lat) or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v != 0
+            for v in lat
+        ):
+            raise RobotError(f"lateral must be distinct finite non-zero offsets [m]; got {lat!r}")
+        object.__setattr__(self, "lateral", tuple(float(v) for v in lat))
         if not self.tasks or len(set(self.tasks)) != len(self.tasks):
             raise RobotError(f"tasks must be distinct names among {TASKS}; got {self.tasks!r}")
         for t in self.tasks:
@@ -240,6 +259,31 @@ def make_targets(task: str, held_out: Sequence[float], robot) -> tuple[list[int]
             Target(task, f"{name}={v:g}", kind, name, v, i, tuple(map(float, pos)), (lo, hi))
         )
     return train, targets
+
+
+def lateral_targets(task: str, offsets: Sequence[float], robot) -> list[Target]:
+    """The lateral :class:`Target` of each sideways offset [m]: the nominal demonstration's
+    final swing-sole position (stance frame) moved by the offset along y."""
+    from ..sim import Kinematics
+
+    demos = load_family(task)
+    tt = TARGETS[task]
+    values = list(demos.parameters)
+    i = int(np.argmin([abs(v - tt.nominal) for v in values]))
+    end = final_swing_position(Kinematics(robot), demos.trajectories[i][-1], tt.stance_foot)
+    return [
+        Target(
+            task,
+            f"lateral_y={1e3 * dy:+g}mm",
+            "lateral",
+            "lateral_y",
+            float(dy),
+            i,
+            tuple(map(float, end + np.array([0.0, dy, 0.0]))),
+            (0.0, 0.0),
+        )  # fmt: skip
+        for dy in offsets
+    ]
 
 
 def solve_goals(setup: TaskSetup, targets: Sequence[Target], robot, evaluator, config) -> list:
@@ -493,7 +537,8 @@ def plot(summary: Sequence[Mapping], cfg: GoalsConfig, path, rows: Sequence[Mapp
     """goals.png: per task (rows of panels) the success rate, the executable rate and the
     physical error (median line, every executable trial a dot) against the target parameter,
     one colour per planner; filled markers interpolation, open markers extrapolation; grey
-    lines the family's values. A target without a goal shows rates 0 and no error."""
+    lines the family's values. A target without a goal shows rates 0 and no error. Lateral
+    targets are in the report's tables, not here."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -503,8 +548,8 @@ def plot(summary: Sequence[Mapping], cfg: GoalsConfig, path, rows: Sequence[Mapp
     fig, axes = plt.subplots(len(cfg.tasks), 3, figsize=(13, 3.2 * len(cfg.tasks)), squeeze=False)
     for row, task in zip(axes, cfg.tasks, strict=True):
         for k, planner in enumerate(cfg.planners):
-            ss = sorted((s for s in summary if (s["task"], s["planner"]) == (task, planner)),
-                        key=lambda s: s["value"])  # fmt: skip
+            ss = sorted((s for s in summary if (s["task"], s["planner"]) == (task, planner)
+                         and s["kind"] != "lateral"), key=lambda s: s["value"])  # fmt: skip
             c = colours.get(planner, f"C{k + 2}")
             x = np.array([1e3 * s["value"] for s in ss])
             ys = (
@@ -521,7 +566,7 @@ def plot(summary: Sequence[Mapping], cfg: GoalsConfig, path, rows: Sequence[Mapp
                 ax.plot(x[~interp] + jitter, y[~interp], "o", mfc="white", color=c)
             pts = [(1e3 * r["value"] + jitter, r["task_error_mm"]) for r in rows
                    if (r["task"], r["planner"]) == (task, planner) and r["executable"]
-                   and r["task_error_mm"] is not None]  # fmt: skip
+                   and r["task_error_mm"] is not None and r["kind"] != "lateral"]  # fmt: skip
             if pts:
                 px, py = zip(*pts, strict=True)
                 row[2].plot(px, py, ".", color=c, alpha=0.35, ms=4)
@@ -562,6 +607,19 @@ def prepare(cfg: GoalsConfig, cache_dir, robot, evaluator) -> list[dict]:
             }
             plan.append({"setup": setup, "train": train, "targets": targets, "goals": goals,
                          "references": refs})  # fmt: skip
+        if cfg.lateral:  # the whole family's manifold; no demonstration to compare with
+            targets = lateral_targets(task, cfg.lateral, robot)
+            setup = prepare_task(
+                family_task(task),
+                cache_dir,
+                robot=robot,
+                bound_margin=cfg.bound_margin,
+                bound_floor=cfg.bound_floor,
+            )
+            goals = [_goal_json(g) for g in solve_goals(setup, targets, robot, evaluator, solver)]
+            train = list(range(len(load_family(task).trajectories)))
+            plan.append({"setup": setup, "train": train, "targets": targets, "goals": goals,
+                         "references": {}})  # fmt: skip
     return plan
 
 
@@ -617,7 +675,7 @@ def run(cfg: GoalsConfig, out, runner) -> dict:
                 {"task": it["setup"].task, "train": it["train"],
                  "setup": it["setup"].to_json(),
                  "targets": [{**asdict(t), "goal": g,
-                              "demonstration": it["references"][t.label]} for t, g in
+                              "demonstration": it["references"].get(t.label)} for t, g in
                              zip(it["targets"], it["goals"], strict=True)]}
                 for it in plan
             ],
@@ -687,6 +745,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         + ")",
     )
     p.add_argument(
+        "--no-lateral",
+        action="store_true",
+        help="no lateral targets (default: the nominal end moved "
+        + ", ".join(f"{1e3 * v:+g}" for v in LATERAL)
+        + " mm sideways; --quick: +10 mm)",
+    )
+    p.add_argument(
         "--together",
         action="store_true",
         help="hold a task's values out of one training set (default: leave one out)",
@@ -705,7 +770,9 @@ def config_from_args(args: argparse.Namespace) -> GoalsConfig:
     kw: dict[str, Any] = {"seed": args.seed}
     settings = PlannerSettings()
     if args.quick:
-        kw.update(trials=2, holdout=dict(QUICK_HOLDOUT))
+        kw.update(trials=2, holdout=dict(QUICK_HOLDOUT), lateral=QUICK_LATERAL)
+    if args.no_lateral:
+        kw["lateral"] = ()
         settings = replace(settings, max_iterations=1000)
     if args.max_iterations is not None:
         settings = replace(settings, max_iterations=args.max_iterations)
@@ -766,6 +833,8 @@ __all__ = [
     "Target",
     "HOLDOUT",
     "QUICK_HOLDOUT",
+    "LATERAL",
+    "lateral_targets",
     "COLUMNS",
     "family_split",
     "make_targets",
