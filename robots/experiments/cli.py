@@ -2,7 +2,7 @@
 
 Subcommands (each has ``--help``)::
 
-    mrrt demos generate|check|plot|import   the demonstration files
+    mrrt demos generate|record|check|plot|import   the demonstration files
     mrrt fit DEMOS -o MODEL.safetensors      train a manifold on a demonstration file
     mrrt plan (--model M | --demos D) ...    plan a path (cRRT or mRRT), write it
     mrrt execute PATH                        run a path as one continuous motion in MuJoCo
@@ -18,13 +18,17 @@ Path files written by ``mrrt plan -o PATH.json`` (read by ``mrrt execute``)::
 
     {"format": "manifold-rrt.path", "format_version": 1,
      "joint_names": [...10 names...], "path": [[q_1 ... q_10], ...],   # (T, 10) vertices [rad]
-     "planner": "mRRT", "seed": 0, "success": true, "status": "success",
+     "planner": "mRRT", "seed": 0, "success": true, "status": "success", "end": "connected",
      "task": ..., "demonstrations": ..., "model": ..., "start": [...], "goal": [...],
      "target": [x, y, z] or null, "stance": "r", "end_support": "double" or null,
      "metrics": {"path_length": ..., "n_samples": ..., "tree_size": ..., "n_invalid": ...,
                  "smoothness": ..., "iterations": ..., "planning_time_s": ...}}
 
 and ``--csv PATH.csv``: a header row of the 10 joint names, then one row per vertex [rad].
+
+A failed plan (no path to the goal) writes neither file: ``mrrt plan`` says so and exits 1.
+``mrrt execute`` refuses a path file whose ``success`` is false (one line, exit 1) unless
+``--anyway`` is given; then it plays it, says that planning failed and still exits 1.
 """
 
 from __future__ import annotations
@@ -48,7 +52,7 @@ LAZY_HELP = {
     "sweep": "a grid of planner settings over tasks, on the sweep runner",
 }
 SUBCOMMANDS = ("demos", "fit", "plan", "execute", "table1", "goals", "sweep")
-DEMOS_COMMANDS = ("generate", "check", "plot", "import")
+DEMOS_COMMANDS = ("generate", "record", "check", "plot", "import")
 
 
 class UsageError(Exception):
@@ -128,6 +132,11 @@ def _demos_check(args) -> int:
     demos = _load_demos(args.file)
     want = args.end_support or demos.metadata.get("end_support")
     print(f"{args.file}: {demos!r}, joints {list(demos.joint_names)}: format ok")
+    if want is None:
+        print("  the file names no end support (give --end-support to check one): not checked")
+    else:
+        src = "--end-support" if args.end_support else "the file's metadata"
+        print(f"  end support: {want} (from {src})")
     robot, ev = _robot_and_evaluator()
     ok = True
     try:
@@ -172,6 +181,36 @@ def _demos_plot(args) -> int:
     return 0
 
 
+def _demos_record(args) -> int:
+    from ..demonstrations import save
+    from ..demonstrations.generation import generate
+    from ..demonstrations.spec import SpecError, load_spec
+    from ..exceptions import RobotError
+    from ..khr2hv import PLANNING_JOINTS
+
+    try:
+        spec = load_spec(args.spec, PLANNING_JOINTS)
+    except SpecError as e:
+        raise UsageError(str(e)) from None
+    seed = spec.seed if args.seed is None else args.seed
+    m = spec.motion
+    print(f"recording {m.name!r}: {len(m.keyframes)} keyframes, {m.duration} s, ends in "
+          f"{m.end_support} support; {spec.n_perturbed} perturbed (sigma {spec.sigma} m, "
+          f"seed {seed})")  # fmt: skip
+    robot, ev = _robot_and_evaluator()
+    try:
+        demos = generate(robot, m, seed, spec.sigma, spec.n_perturbed, ev)
+    except RobotError as e:
+        print(f"recording failed: {e}")
+        return 1
+    finally:
+        ev.close()
+    demos.metadata["made_by"] = f"mrrt demos record {args.spec}"
+    path = save(demos, args.output)
+    print(f"{demos!r} -> {path}")
+    return 0
+
+
 def _demos_import(args) -> int:
     from ..demonstrations import DemonstrationFormatError, from_csv, save
 
@@ -181,6 +220,8 @@ def _demos_import(args) -> int:
         )
     except DemonstrationFormatError as e:
         raise UsageError(str(e)) from None
+    if args.end_support is not None:
+        demos.metadata["end_support"] = args.end_support
     path = save(demos, args.output)
     print(f"{demos!r} -> {path}")
     return 0
@@ -422,6 +463,7 @@ def _plan(args) -> int:
         "seed": args.seed,
         "success": rec["success"],
         "status": rec["status"],
+        "end": rec["end"],
         "task": setup.task,
         "demonstrations": setup.source,
         "model": setup.checkpoint,
@@ -433,6 +475,11 @@ def _plan(args) -> int:
         "metrics": metrics,
         "path": rec["path"],
     }
+    if not rec["success"]:
+        written = [str(p) for p in (args.output, args.csv) if p is not None]
+        print(f"planning failed ({rec['status']}, {rec['end']}): no path to the goal"
+              + (f"; {' and '.join(written)} not written" if written else ""))  # fmt: skip
+        return 1
     if args.output is not None:
         args.output.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(args.output) as tmp:
@@ -447,7 +494,7 @@ def _plan(args) -> int:
             for row in rec["path"]:
                 w.writerow([f"{v:.17g}" for v in row])
         print(f"-> {args.csv}")
-    return 0 if rec["success"] else 1
+    return 0
 
 
 # ------------------------------------------------------------------------------- execute
@@ -519,6 +566,8 @@ def _read_path(path: Path):
     for k in ("target", "stance", "end_support"):
         if doc.get(k) is not None:
             defaults[k] = doc[k]
+    if doc.get("success") is False:  # a hand-made path records no planning at all
+        defaults["planning_failed"] = str(doc.get("status", "unknown status"))
     return q, None, defaults
 
 
@@ -529,6 +578,11 @@ def _execute(args) -> int:
     from ..sim import ExecutionConfig, execute_trajectory, save_trajectory, time_path
 
     q, traj, defaults = _read_path(args.path)
+    failed = defaults.pop("planning_failed", None)
+    if failed is not None and not args.anyway:
+        print(f"{str(args.path)!r}: planning failed ({failed}); the path does not reach the "
+              "goal: not executed (--anyway plays it)")  # fmt: skip
+        return 1
     if "demos" in defaults:
         demos = defaults.pop("demos")
         if not 0 <= args.index < len(demos.trajectories):
@@ -552,6 +606,7 @@ def _execute(args) -> int:
             speed_fraction=args.speed_fraction,
             min_segment_time=args.min_segment_time,
             hold_time=args.hold_time,
+            compensate=not args.no_compensation,
         )
     except InvalidConfigurationError as e:
         raise UsageError(str(e)) from None
@@ -567,9 +622,13 @@ def _execute(args) -> int:
                 raise UsageError(f"{str(args.path)!r}: {e}") from None
         elif traj.joint_names != tuple(robot.joint_names):
             raise UsageError(f"{str(args.path)!r}: joint names differ from the robot's")
+        if failed is not None:
+            print(f"PLANNING FAILED ({failed}): playing the path anyway (--anyway)")
+        comp = "servo compensation on" if traj.config.compensate else "no servo compensation"
         print(
             f"executing {traj.n_segments} segments, {traj.duration:.2f} s "
-            f"(speed fraction {traj.config.speed_fraction}, hold {traj.config.hold_time} s)"
+            f"(speed fraction {traj.config.speed_fraction}, hold {traj.config.hold_time} s, "
+            f"{comp})"
         )
         res = execute_trajectory(
             robot,
@@ -583,6 +642,8 @@ def _execute(args) -> int:
         ev.close()
     verdict = "EXECUTES" if res.valid else "FAILS"
     print(f"verdict: {verdict} ({res.reason})")
+    if failed is not None:
+        print(f"  but planning failed ({failed}): this motion does not reach the planned goal")
     if not res.valid:
         print(f"  first failing segment: {res.failed_segment} of {traj.n_segments} "
               f"(ends at {res.failed_time:.3f} s): {res.reason}")  # fmt: skip
@@ -602,7 +663,7 @@ def _execute(args) -> int:
         for p in (args.filmstrip, args.gif):
             if p is not None:
                 print(f"-> {p}")
-    return 0 if res.valid else 1
+    return 0 if res.valid and failed is None else 1
 
 
 # ------------------------------------------------------------------------------- table1
@@ -773,6 +834,18 @@ def build_parser(command: str | None = None) -> Parser:
     g.add_argument("--families", action="store_true", help="the demonstration families instead")
     g.add_argument("--check", action="store_true", help="compare with the files; write nothing")
     g.set_defaults(handler=_demos_generate)
+    rc = dsub.add_parser(
+        "record",
+        help="record a new task from keyframes in a TOML or JSON file",
+        description="Record a new task from sole keyframes (robots.demonstrations.spec "
+        "documents the file: name, joints, keyframes, duration, end support, perturbations): "
+        "played through the servos in MuJoCo, every transition and the end support checked. "
+        "Exit 1 if the recording fails its check.",
+    )
+    rc.add_argument("spec", type=cc.existing_file, metavar="SPEC", help="SPEC.toml or SPEC.json")
+    rc.add_argument("-o", "--output", type=cc.output_file, required=True, help="FILE.json")
+    rc.add_argument("--seed", type=cc.seed, help="perturbation seed (default: the file's, or 0)")
+    rc.set_defaults(handler=_demos_record)
     c = dsub.add_parser(
         "check",
         help="validate a file and judge every transition with the evaluator",
@@ -808,6 +881,9 @@ def build_parser(command: str | None = None) -> Parser:
     im.add_argument("--task", default="imported", help="task name (default 'imported')")
     im.add_argument("--degrees", action="store_true", help="the angles are in degrees")
     im.add_argument("--description", default="", help="free text kept in the metadata")
+    im.add_argument("--end-support", choices=("double", "left", "right"),
+                    help="the support phase the motion ends in (kept in the metadata; "
+                    "mrrt demos check and the planners then check it)")  # fmt: skip
     im.set_defaults(handler=_demos_import)
 
     # fit
@@ -895,6 +971,10 @@ def build_parser(command: str | None = None) -> Parser:
                    help="write the timed trajectory: CSV plus a JSON sidecar")  # fmt: skip
     e.add_argument("--gif", type=cc.output_file, help="render the physical motion to a GIF")
     e.add_argument("--filmstrip", type=cc.output_file, help="render a filmstrip PNG")
+    e.add_argument("--no-compensation", action="store_true",
+                   help="command the bare vertices (no servo sag compensation)")  # fmt: skip
+    e.add_argument("--anyway", action="store_true",
+                   help="play a path whose planning failed (it still exits 1)")  # fmt: skip
     e.set_defaults(handler=_execute)
 
     # table1

@@ -113,7 +113,10 @@ def test_plan_to_a_task_space_target_with_crrt(user_files, tmp_path, capsys):
     )
     out = capsys.readouterr().out
     assert "task-space goal [0.04, 0.09, 0.0] m: ok" in out, out
-    assert json.loads(path.read_text())["target"] == [0.04, 0.09, 0.0]
+    if "planning failed" in out:  # a failed plan writes no path
+        assert not path.exists()
+    else:
+        assert json.loads(path.read_text())["target"] == [0.04, 0.09, 0.0]
     # a target that the manifold cannot reach: the solver's message, exit 1, no path
     assert main([*argv, "--target", "0.5,0,0", "-o", str(tmp_path / "far.json")]) == 1
     assert "unreachable: best error" in capsys.readouterr().out
@@ -136,6 +139,100 @@ def test_a_path_with_a_bad_segment_fails_to_execute(user_files, tmp_path, capsys
     assert "verdict: FAILS" in out and "first failing segment" in out
     seg = int(out.split("first failing segment: ")[1].split()[0])
     assert seg in (mid, mid + 1), (seg, mid)  # the leap, or the way back from it
+
+
+def test_a_failed_plan_is_never_executed_as_a_motion(user_files, tmp_path, capsys):
+    """One iteration cannot reach the goal: exit 1, no path file. A path file that says its
+    planning failed (as older versions wrote them) is refused in one line, and played only
+    with --anyway, which says so and still exits 1."""
+    model, path = user_files / "mine.safetensors", tmp_path / "p.json"
+    argv = ["plan", "--model", str(model), "--max-iterations", "1", "--planner", "crrt"]
+    assert main([*argv, "-o", str(path), "--csv", str(tmp_path / "p.csv")]) == 1
+    out = capsys.readouterr().out
+    assert "planning failed (iteration_limit, not reached)" in out, out
+    assert not path.exists() and not (tmp_path / "p.csv").exists()
+    ok = tmp_path / "ok.json"
+    assert main(["plan", "--model", str(model), "--max-iterations", "400", "--seed", "1",
+                 "-o", str(ok)]) == 0  # fmt: skip
+    doc = json.loads(ok.read_text())
+    assert doc["end"] == "connected" and doc["success"] is True
+    capsys.readouterr()
+    doc.update(success=False, status="iteration_limit", path=doc["path"][:-2])
+    path.write_text(json.dumps(doc))
+    assert main(["execute", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1 and "planning failed (iteration_limit)" in out, out
+    assert "verdict" not in out
+    assert main(["execute", str(path), "--anyway"]) == 1
+    out = capsys.readouterr().out
+    assert "PLANNING FAILED (iteration_limit)" in out and "verdict:" in out, out
+    assert "but planning failed" in out
+    r = _cli("execute", str(path))  # the real command line: exit 1, one line
+    assert r.returncode == 1 and r.stdout.count("\n") == 1, (r.stdout, r.stderr[-500:])
+
+
+def test_demos_record_from_keyframes(tmp_path, capsys):
+    """A new task from a keyframe file (JSON here; the shipped example is TOML): recorded,
+    checked, its end support kept and checked by mrrt demos check."""
+    spec = {
+        "name": "shuffle", "duration": 0.62, "end_support": "double",
+        "perturbations": {"n": 1, "sigma": 0.002, "seed": 3},
+        "keyframes": [
+            {"time": 0.0, "left": [0, 0, 0], "right": [0, 0, 0]},
+            {"time": 0.16, "left": [0, 0.043, 0.012], "right": [0, 0.043, 0.012]},
+            {"time": 0.26, "left": [0, 0.043, 0.042], "right": [0, 0.043, 0.012]},
+            {"time": 0.38, "left": [0.02, 0.043, 0.042], "right": [0, 0.043, 0.012]},
+            {"time": 0.47, "left": [0.02, 0.043, 0.012], "right": [0, 0.043, 0.012]},
+            {"time": 0.60, "left": [0.01, 0, 0.012], "right": [-0.01, 0, 0.012]},
+        ],
+    }  # fmt: skip
+    (tmp_path / "shuffle.json").write_text(json.dumps(spec))
+    out = tmp_path / "demos.json"
+    assert main(["demos", "record", str(tmp_path / "shuffle.json"), "-o", str(out)]) == 0
+    demos = load_demonstrations(out)
+    assert demos.task == "shuffle" and len(demos.trajectories) == 2
+    assert demos.metadata["end_support"] == "double" and demos.metadata["seed"] == 3
+    capsys.readouterr()
+    assert main(["demos", "check", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "end support: double (from the file's metadata)" in text
+    assert text.count("ends in double support") == 2
+
+
+def test_shipped_keyframe_example_reads(robot):
+    from robots.demonstrations.spec import load_spec
+
+    spec = load_spec(ROOT / "robots/data/specs/sidestep.toml", robot.planning_joints)
+    assert spec.motion.name == "sidestep" and spec.motion.end_support == "double"
+    assert len(spec.motion.keyframes) == 6 and spec.n_perturbed == 2
+
+
+def test_bad_keyframe_files_exit_2(tmp_path, capsys):
+    bad = {
+        "no end support": {"name": "x", "duration": 0.5, "keyframes": []},
+        "moving start": {"name": "x", "duration": 0.5, "end_support": "double", "keyframes": [
+            {"time": 0.0, "left": [0.01, 0, 0], "right": [0, 0, 0]},
+            {"time": 0.2, "left": [0, 0, 0], "right": [0, 0, 0]}]},
+        "bad support": {"name": "x", "duration": 0.5, "end_support": "hop", "keyframes": []},
+    }  # fmt: skip
+    want = ("missing 'end_support'", "keyframes[0] must be the standing pose", "end_support")
+    for (label, doc), msg in zip(bad.items(), want, strict=True):
+        f = tmp_path / f"{label.replace(' ', '_')}.json"
+        f.write_text(json.dumps(doc))
+        assert main(["demos", "record", str(f), "-o", str(tmp_path / "o.json")]) == 2, label
+        err = capsys.readouterr().err
+        assert msg in err and err.count("\n") == 1, (label, err)
+        assert not (tmp_path / "o.json").exists()
+
+
+def test_demos_import_keeps_an_end_support(user_files, tmp_path, capsys):
+    files = sorted(str(p) for p in user_files.glob("angles_*.csv"))
+    out = tmp_path / "mine2.json"
+    assert main(["demos", "import", *files, "-o", str(out), "--end-support", "double"]) == 0
+    assert load_demonstrations(out).metadata["end_support"] == "double"
+    capsys.readouterr()
+    assert main(["demos", "check", str(user_files / "mine.json")]) == 0
+    assert "the file names no end support" in capsys.readouterr().out
 
 
 def test_demos_check_and_plot(user_files, tmp_path, capsys):
