@@ -49,6 +49,20 @@ def test_targets_are_the_held_out_demonstrations_feet(robot):
     assert targets[1].position[0] > targets[0].position[0] + 0.01  # the longer step lands ahead
 
 
+def test_lateral_targets_move_the_nominal_end_sideways(robot):
+    """A lateral target is the nominal demonstration's end foot moved along y only."""
+    demos = load_family("step")
+    left, right = goals.lateral_targets("step", (-0.01, 0.01), robot)
+    i = int(np.argmin(np.abs(np.array(demos.parameters) - 0.04)))  # the nominal step
+    want = swing_position(robot, demos.trajectories[i][-1], "r")
+    assert left.index == right.index == i and (left.kind, right.kind) == ("lateral", "lateral")
+    assert np.abs(np.array(right.position) - want - [0, 0.01, 0]).max() < 1e-6
+    assert np.abs(np.array(left.position) - want + [0, 0.01, 0]).max() < 1e-6
+    assert goals.GoalsConfig().lateral == (-0.01, 0.01)
+    with pytest.raises(RobotError, match="lateral"):
+        goals.GoalsConfig(lateral=(0.01, 0.01))
+
+
 def test_a_target_without_goal_gives_unsuccessful_rows():
     cfg = goals.GoalsConfig(tasks=("kick",), trials=2)
     t = goals.Target("kick", "kick_reach=0.09", "extrapolation", "kick_reach", 0.09, 6,
@@ -71,7 +85,7 @@ def _fake_setup():
 
 
 MINI = ["--tasks", "kick", "--holdout", "kick=0.045,0.09", "--trials", "1",
-        "--max-iterations", "150", "--workers", "1"]  # fmt: skip
+        "--max-iterations", "150", "--workers", "1", "--no-lateral"]  # fmt: skip
 
 
 def _records(out):
@@ -168,7 +182,7 @@ def test_quick_run(tmp_path):
     out = tmp_path / "quick"
     assert goals.main(["--quick", "--out", str(out)]) == 0
     rows = list(csv.DictReader((out / "trials.csv").open()))
-    assert len(rows) == 3 * 2 * 2 * 2  # tasks x targets x planners x trials
+    assert len(rows) == 3 * 3 * 2 * 2  # tasks x (2 family + 1 lateral) targets x planners x trials
     assert list(rows[0])[: len(ISSUE_COLUMNS)] == ISSUE_COLUMNS
 
 
