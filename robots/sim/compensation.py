@@ -22,9 +22,11 @@ x and y only where both soles end on the floor) against the last vertex's own ki
 position, and adds to the commands the joint
 correction d = -J^T (J J^T + lambda I)^{-1} e (J the swing sole's kinematic Jacobian at the
 last vertex), faded in along the path (weight 0 at the start, 1 at the last vertex); a
-correction is kept only if the motion still executes, ends in the same support phase and the
-error shrinks (a refused one is halved for the next rehearsal). It is iterative
-learning control on rehearsals of the same motion in the simulator.
+correction is kept only if the motion executes (or now executes) and lands closer (a refused
+one is halved for the next rehearsal). Where the task ends in double support and the swing
+sole ends unloaded (the static offsets hold a goal whose sole is a millimetre above the floor
+up there), the correction also aims it ``PRESS`` below the floor, so that it carries weight.
+It is iterative learning control on rehearsals of the same motion in the simulator.
 
 The offsets c_v - q_v change what the servos are told, not the path: the planned vertices (on
 the learned manifold) stay what they are and are what the robot's joints reach. A vertex whose
@@ -149,8 +151,29 @@ def fade_in(path) -> np.ndarray:
     return cum / cum[-1] if cum[-1] > 0 else np.ones(len(p))
 
 
-def learn_landing(robot: Robot, trajectory, run, stance, iterations: int, damping: float = 1e-6):
+PRESS = 1e-3
+"""Where a task ends in double support and the swing sole ends unloaded, the landing
+correction aims it this far below the floor, so that it carries weight [m]."""
+
+
+def learn_landing(
+    robot: Robot,
+    trajectory,
+    run,
+    stance,
+    iterations: int,
+    end_support=None,
+    damping: float = 1e-6,
+):
     """The landing correction (module docstring): rehearse, measure, correct, keep the best.
+
+    The error is the swing sole's end position against the last vertex's kinematics, in x and
+    y where both soles end down (z cannot move on the floor), in x, y and z otherwise. Where
+    ``end_support`` is "double" and a rehearsal ends on one foot (the swing sole hovers, or
+    touches without load), its z error is measured against ``PRESS`` below the floor instead.
+    A rehearsal is better if it executes where the best did not, or executes as well and lands
+    closer (x and y for a double-support end, else x, y and z); without an ``end_support`` it
+    must also end in the same support as the first.
 
     Args:
         robot: the robot.
@@ -158,37 +181,53 @@ def learn_landing(robot: Robot, trajectory, run, stance, iterations: int, dampin
         run: ``run(trajectory) -> ExecutionResult``, one rehearsal in MuJoCo.
         stance: the stance foot; the other is the swing foot.
         iterations: corrections tried (>= 0).
+        end_support: the support the motion must end in, or None.
         damping: lambda of the damped least squares [m^2].
 
     Returns:
-        (trajectory, result): the best rehearsal (the first one where no correction helped).
+        (trajectory, result): the best rehearsal (the first where no correction helped).
     """
     from .execution import time_path
 
     best_traj = trajectory
     best = run(trajectory)
-    if iterations < 1 or not best.valid or trajectory.offsets is None:
+    support_wrong = not best.valid and best.reason.startswith("wrong support")
+    if iterations < 1 or trajectory.offsets is None or not (best.valid or support_wrong):
         return best_traj, best
     path = trajectory.path
-    # a swing sole that ends on the floor cannot be moved in z: correct x and y only
-    axes = [0, 1] if str(best.end_support) == "double" else [0, 1, 2]
-    goal = swing_kinematics(robot, path[-1], stance)[axes]
-    jac = swing_jacobian(robot, path[-1], stance)[axes]  # (k, dim)
-    gain = jac.T @ np.linalg.inv(jac @ jac.T + damping * np.eye(len(axes)))  # (dim, k)
+    want_double = end_support is not None and str(end_support) == "double"
+    first_support = best.end_support
+    goal = swing_kinematics(robot, path[-1], stance)  # (3,)
+    jac = swing_jacobian(robot, path[-1], stance)  # (3, dim)
     w = fade_in(path)[:, None]  # (T, 1)
     base, delta = trajectory.offsets, np.zeros(robot.dim)
     full = robot.full(path)
 
-    def error(res) -> float:
-        return float(np.linalg.norm(res.swing_position[axes] - goal))
+    def residual(res) -> np.ndarray:
+        """The error to correct: (2,) x, y, or (3,) with z."""
+        e = res.swing_position - goal
+        if str(res.end_support) == "double":
+            return e[:2]
+        if want_double:
+            e[2] = res.swing_position[2] + PRESS
+        return e
+
+    def key(res) -> tuple[bool, float]:
+        e = res.swing_position - goal
+        k = 2 if want_double or str(res.end_support) == "double" else 3
+        return (not res.valid, float(np.linalg.norm(e[:k])))
 
     scale = 1.0
     for _ in range(iterations):
-        step = delta - scale * (gain @ (best.swing_position[axes] - goal))
+        e = residual(best)
+        jk = jac[: len(e)]
+        gain = jk.T @ np.linalg.inv(jk @ jk.T + damping * np.eye(len(e)))  # (dim, k)
+        step = delta - scale * (gain @ e)
         offsets = np.clip(full + base + w * robot.full(step), robot.lower, robot.upper) - full
         cand = time_path(robot, path, trajectory.config, offsets=offsets)
         res = run(cand)
-        if not res.valid or res.end_support != best.end_support or error(res) >= error(best):
+        same = end_support is not None or res.end_support == first_support
+        if not same or key(res) >= key(best):
             scale *= 0.5  # refused: try half the correction next
             continue
         best_traj, best, delta, scale = cand, res, step, 1.0
@@ -202,4 +241,5 @@ __all__ = [
     "swing_jacobian",
     "fade_in",
     "MAX_TILT_DEG",
+    "PRESS",
 ]

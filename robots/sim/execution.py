@@ -318,6 +318,7 @@ def execute(
             lambda t: execute_trajectory(robot, t, ev, target, stance, end_support),
             stance,
             cfg.landing_iterations,
+            end_support,
         )[1]
     finally:
         if own:
