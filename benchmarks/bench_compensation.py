@@ -7,7 +7,9 @@ Each demonstration of each shipped task is executed as a planned path would be
 where the demonstration's last sample puts the swing sole (kinematics, stance frame); printed
 per task: runs that execute start to goal, the median and the largest physical foot error.
 
-    .venv/bin/python benchmarks/bench_compensation.py [TASK ...]
+    .venv/bin/python benchmarks/bench_compensation.py [--families] [TASK ...]
+
+``--families``: the demonstration families (step, kick, backstep) instead of the shipped files.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import time
 
 import numpy as np
 
-from robots.demonstrations import as_task
+from robots.demonstrations import TARGETS, as_task, load_family
 from robots.experiments.trial import swing_position, task_stance
 from robots.khr2hv import load
 from robots.sim import ExecutionConfig, RolloutConfig, RolloutEvaluator, execute
@@ -36,21 +38,26 @@ MODES = {
 }
 
 
-def replay(robot, evaluator, task: str, cfg: ExecutionConfig) -> list[tuple[bool, float]]:
-    """(executes, physical foot error [m]) per demonstration of a task."""
-    t = as_task(task)
-    stance = task_stance(t)
+def replay(
+    robot, evaluator, task: str, cfg: ExecutionConfig, families: bool = False
+) -> list[tuple[bool, float]]:
+    """(executes, physical foot error [m]) per demonstration of a task (or of its family)."""
+    if families:
+        trajs, stance, end = load_family(task).trajectories, "r", TARGETS[task].end_support
+    else:
+        t = as_task(task)
+        trajs, stance, end = t.demonstrations.trajectories, task_stance(t), t.end_support
     out = []
-    for demo in t.demonstrations.trajectories:
+    for demo in trajs:
         demo = np.asarray(demo, dtype=float)
         target = swing_position(robot, demo[-1], stance)
         res = execute(robot, vertices(demo), cfg, evaluator, target=target, stance=stance,
-                      end_support=t.end_support)  # fmt: skip
+                      end_support=end)  # fmt: skip
         out.append((bool(res.valid), float(res.task_error)))
     return out
 
 
-def main(tasks: list[str]) -> None:
+def main(tasks: list[str], families: bool = False) -> None:
     robot = load()
     ev = RolloutEvaluator(robot, RolloutConfig(nthread=1))
     print("| task | compensation | executes | median error [mm] | max error [mm] | time [s] |")
@@ -59,7 +66,7 @@ def main(tasks: list[str]) -> None:
         for task in tasks:
             for mode, cfg in MODES.items():
                 t0 = time.perf_counter()
-                runs = replay(robot, ev, task, cfg)
+                runs = replay(robot, ev, task, cfg, families)
                 err = 1e3 * np.array([e for _, e in runs])
                 ok = sum(v for v, _ in runs)
                 print(f"| {task} | {mode} | {ok}/{len(runs)} | "
@@ -70,4 +77,8 @@ def main(tasks: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or ["step", "kick", "backstep", "walk"])
+    args = sys.argv[1:]
+    fam = "--families" in args
+    names = [a for a in args if a != "--families"]
+    main(names or (["step", "kick", "backstep"] if fam else ["step", "kick", "backstep", "walk"]),
+         fam)  # fmt: skip
