@@ -116,7 +116,10 @@ def test_plan_to_a_task_space_target_with_crrt(user_files, tmp_path, capsys):
     if "planning failed" in out:  # a failed plan writes no path
         assert not path.exists()
     else:
-        assert json.loads(path.read_text())["target"] == [0.04, 0.09, 0.0]
+        doc = json.loads(path.read_text())
+        assert doc["target"] == [0.04, 0.09, 0.0] and doc["end"] == "connected"
+        gap = np.abs(np.array(doc["path"][-1]) - np.array(doc["goal"])).max()
+        assert gap <= 1e-9, gap  # end to end, cRRT: the path ends on the solved goal
     # a target that the manifold cannot reach: the solver's message, exit 1, no path
     assert main([*argv, "--target", "0.5,0,0", "-o", str(tmp_path / "far.json")]) == 1
     assert "unreachable: best error" in capsys.readouterr().out
@@ -156,6 +159,8 @@ def test_a_failed_plan_is_never_executed_as_a_motion(user_files, tmp_path, capsy
                  "-o", str(ok)]) == 0  # fmt: skip
     doc = json.loads(ok.read_text())
     assert doc["end"] == "connected" and doc["success"] is True
+    gap = np.abs(np.array(doc["path"][-1]) - np.array(doc["goal"])).max()
+    assert gap <= 1e-9, gap  # end to end, mRRT: the path ends on the goal
     capsys.readouterr()
     doc.update(success=False, status="iteration_limit", path=doc["path"][:-2])
     path.write_text(json.dumps(doc))

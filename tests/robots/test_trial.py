@@ -88,6 +88,9 @@ def test_one_trial_in_process_with_execution(step_setup, robot, evaluator):
     assert isinstance(rec["executable"], bool) and rec["task_error_mm"] >= 0
     assert rec["settings"] == settings.to_json() and "planning_time_s" in rec
     assert len(rec["path"]) == rec["path_length"]
+    assert rec["end"] == "connected" and rec["goal_distance"] == 0.0
+    assert np.abs(np.array(rec["path"][-1]) - step_setup.goal).max() <= 1e-9
+    assert rec["end_support"] == step_setup.end_support == "double"
     again = run_trial(step_setup, "cRRT", 3, settings, **kw)
     strip = lambda r: {k: v for k, v in r.items() if not k.endswith("_time_s")}  # noqa: E731
     assert strip(again) == strip(rec)  # same seed, same record
@@ -108,8 +111,8 @@ def test_goal_override_and_bad_goal(step_setup, robot, evaluator):
     rec = run_trial(step_setup, "cRRT", 0, PlannerSettings(max_iterations=400), robot=robot,
                     evaluator=evaluator, goal=goal)  # fmt: skip
     assert rec["goal"] == goal.tolist() and "executable" not in rec
-    if rec["success"]:
-        assert np.linalg.norm(np.array(rec["path"][-1]) - goal) <= rec["step_size"] + 1e-9
+    if rec["success"]:  # the path ends on the goal itself
+        assert np.abs(np.array(rec["path"][-1]) - goal).max() <= 1e-9
     with pytest.raises(RobotError, match="goal"):
         run_trial(step_setup, "cRRT", 0, robot=robot, evaluator=evaluator, goal=[0.0, 1.0])
     with pytest.raises(RobotError, match="seed"):
