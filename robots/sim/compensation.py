@@ -2,8 +2,8 @@
 
 A position servo holds a joint where its torque balances the load: with the MJCF actuator
 tau = kp (c - q) - kv qdot, at rest q = c - tau / kp, so under gravity and contact loads a
-servo commanded to a vertex stops short of it by tau / kp (0.02-0.05 rad here, kp = 20 N m/rad:
-millimetres at the foot). To reach the vertex q_v the command must be
+servo commanded to a vertex stops short of it by tau / kp (a few hundredths of a radian for a
+small robot's hobby servos: millimetres at the foot). To reach the vertex q_v the command must be
 
     c_v = q_v + tau(q_v) / kp,
 
@@ -14,8 +14,8 @@ actuator forces tau are read at the end. Starting from c = q_v, each round sets
 c <- clip(q_v + tau / kp) to the joint limits; the fixed point holds the robot at q_v (the
 rounds converge fast: tau changes little over the few hundredths of a radian that c moves).
 
-The static offsets cannot see the motion: the servos lag a moving command (P = kp / kv is
-10 1/s), so a swing foot touches down a few millimetres from where the joints would have put
+The static offsets cannot see the motion: the servos lag a moving command (a P loop of
+gain kp / kv), so a swing foot touches down a few millimetres from where the joints would have put
 it, and friction then holds it there. The *landing correction* (:func:`learn_landing`)
 measures that: it runs the motion in MuJoCo, takes the swing sole's end error e (stance frame;
 x and y only where both soles end on the floor) against the last vertex's own kinematic swing

@@ -62,8 +62,8 @@ class ExecutionConfig:
         max_speed: the servos' velocity clamp [rad/s]; None: the robot's (``Robot.max_speed``).
         compensate: command each vertex plus the offset that holds the robot there against
             its load (see the module docstring); False: command the bare vertices.
-        compensation_iterations: rounds of the offsets' fixed point (>= 1; 3 leave about
-            2e-4 rad median joint error on the shipped step).
+        compensation_iterations: rounds of the offsets' fixed point (>= 1; the README gives
+            the joint error they leave).
         compensation_settle_time: time each round holds a vertex before its torques are
             read [s].
         landing_iterations: corrections of the landing from the measured swing-foot error
