@@ -16,8 +16,12 @@ Servo sag compensation (``ExecutionConfig.compensate``, on by default): under lo
 stops short of its command by tau / kp. Each vertex's command is then the vertex plus the
 offset that holds the robot at it (:func:`robots.sim.compensation.servo_offsets`: the
 steady-state actuator torques measured in MuJoCo, divided by kp); the offsets are
-interpolated between vertices like the vertices. The path itself, and so the configurations
-the joints are to reach, is unchanged; ``compensate=False`` commands the bare vertices.
+interpolated between vertices like the vertices; :func:`execute` then corrects the landing
+from rehearsals (``landing_iterations``). The path itself, and so the configurations the joints
+are to reach, is unchanged; ``compensate=False`` commands the bare vertices. A compensated
+motion that fails where the bare one executes (a double-support goal whose swing sole, held up
+by the offsets, ends unloaded) falls back to the bare commands: ``result.trajectory.offsets``
+is then None.
 
 The robot starts at rest, placed on its foot at the first vertex exactly as
 :class:`RolloutEvaluator` places an expansion's start, and runs the whole trajectory as
@@ -33,7 +37,7 @@ import csv
 import json
 import math
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import mujoco
@@ -307,19 +311,21 @@ def execute(
     """
     cfg = config or ExecutionConfig()
     traj = time_path(robot, path, cfg)
-    if not (cfg.compensate and cfg.landing_iterations):
-        return execute_trajectory(robot, traj, evaluator, target, stance, end_support)
     own = evaluator is None
     ev = evaluator or RolloutEvaluator(robot, RolloutConfig(nthread=1))
+
+    def run(t: TimedTrajectory) -> ExecutionResult:
+        return execute_trajectory(robot, t, ev, target, stance, end_support)
+
     try:
-        return learn_landing(
-            robot,
-            traj,
-            lambda t: execute_trajectory(robot, t, ev, target, stance, end_support),
-            stance,
-            cfg.landing_iterations,
-            end_support,
-        )[1]
+        if not cfg.compensate:
+            return run(traj)
+        res = learn_landing(robot, traj, run, stance, cfg.landing_iterations, end_support)[1]
+        if res.valid:
+            return res
+        # compensation must not cost the motion: the bare commands, where they execute
+        bare = run(time_path(robot, path, replace(cfg, compensate=False)))
+        return bare if bare.valid else res
     finally:
         if own:
             ev.close()

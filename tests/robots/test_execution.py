@@ -227,3 +227,30 @@ def test_compensation_offsets_survive_export(robot, tmp_path):
     back = load_trajectory(tmp_path / "k.csv")
     np.testing.assert_array_equal(back.offsets, t.offsets)
     np.testing.assert_array_equal(back.start, t.start)
+
+
+def test_compensation_falls_back_to_the_bare_commands(robot, evaluator):
+    """The static offsets alone hold some family steps' swing soles a millimetre up, so they
+    end on one foot; execute() then plays the bare commands, which put the foot down. Where
+    the compensated motion executes, it is kept."""
+    from robots.demonstrations import load_family
+
+    cfg = ExecutionConfig(landing_iterations=0)
+    kept = fell_back = 0
+    for demo in load_family("step").trajectories:
+        path = _demo_path_of(np.asarray(demo))
+        r = execute(robot, path, cfg, evaluator, stance="r", end_support="double")
+        assert r.valid, r.reason
+        if r.trajectory.offsets is None:
+            fell_back += 1
+            t = time_path(robot, path, cfg)
+            bad = execute_trajectory(robot, t, evaluator, stance="r", end_support="double")
+            assert bad.reason.startswith("wrong support"), bad.reason
+        else:
+            kept += 1
+    assert kept >= 1 and fell_back >= 1, (kept, fell_back)
+
+
+def _demo_path_of(q: np.ndarray, every: int = 10) -> np.ndarray:
+    path = q[::every]
+    return path if np.array_equal(path[-1], q[-1]) else np.vstack([path, q[-1]])
