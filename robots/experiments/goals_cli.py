@@ -32,6 +32,10 @@ QUICK_HOLDOUT: dict[str, tuple[float, ...]] = {
 }
 """``--quick``: one interpolation and the upper extrapolation target per task (default ones)."""
 
+LATERAL: tuple[float, ...] = (-0.01, 0.01)
+"""Sideways offsets of the lateral targets from the nominal demonstration's end [m]."""
+QUICK_LATERAL: tuple[float, ...] = (0.01,)
+
 
 def family_split(task: str, held_out: Sequence[float]) -> tuple[list[int], list[tuple[int, str]]]:
     """The training indices and the held-out (index, kind) pairs of a task's family.
@@ -114,6 +118,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="held-out family values of a task [m], e.g. kick=0.045,0.09 (repeatable; default "
         + "; ".join(f"{t}={','.join(f'{v:g}' for v in vs)}" for t, vs in HOLDOUT.items())
         + ")",
+    )
+    p.add_argument(
+        "--no-lateral",
+        action="store_true",
+        help="no lateral targets (default: the nominal end moved "
+        + ", ".join(f"{1e3 * v:+g}" for v in LATERAL)
+        + " mm sideways; --quick: +10 mm)",
     )
     p.add_argument(
         "--together",
