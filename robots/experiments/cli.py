@@ -403,6 +403,14 @@ def _check_in_box(args, robot, lower, upper) -> None:
 
 
 def _plan(args) -> int:
+    # every check on the arguments first; those that need no robot before any heavy import
+    if args.model is None and args.demos is None:
+        raise UsageError("give --model MODEL.safetensors or --demos DEMOS (or both)")
+    if args.target is not None and len(args.target) != 3:
+        raise UsageError(f"--target needs x,y,z [m]; got {len(args.target)} numbers")
+    if args.target_yaw is not None and args.target is None:
+        raise UsageError("--target-yaw needs --target")
+
     import dataclasses
 
     import numpy as np
@@ -413,15 +421,8 @@ def _plan(args) -> int:
     from ..task_goals import TaskGoalConfig, solve_task_goal
     from .trial import PlannerSettings, prepare_task, run_trial, sampling_box
 
-    # every check on the arguments first
-    if args.model is None and args.demos is None:
-        raise UsageError("give --model MODEL.safetensors or --demos DEMOS (or both)")
     _check_config(args.start, "--start")
     _check_config(args.goal, "--goal")
-    if args.target is not None and len(args.target) != 3:
-        raise UsageError(f"--target needs x,y,z [m]; got {len(args.target)} numbers")
-    if args.target_yaw is not None and args.target is None:
-        raise UsageError("--target-yaw needs --target")
     if args.output is None and args.csv is None:
         print("(no -o/--csv given: the path is printed as metrics only, not written)")
     try:

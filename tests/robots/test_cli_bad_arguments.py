@@ -45,10 +45,15 @@ CASES = [
     (["plan", "--demos", "step", "--target", "0,0,x"], "'x' in '0,0,x' is not a number"),
     (["plan", "--demos", "step", "--target-yaw", "nan"], "expected a finite number"),
     (["plan", "--demos", "step", "--cache", "{file}"], "is an existing file"),
+    (["plan", "--demos", "step", "--target", "1,2"], "--target needs x,y,z [m]; got 2"),
+    (["plan", "--demos", "step", "--target-yaw", "0.1"], "--target-yaw needs --target"),
+    (["plan", "--goal", "0,0"], "give --model MODEL.safetensors or --demos"),
+    (["execute", "{file}", "--anyway", "--index", "x"], "--index"),
     (["execute", "no-such-path.json"], "is not a file"),
     (["execute", "{file}", "--speed-fraction", "0"], "expected a finite number > 0"),
     (["execute", "{file}", "--gif", "{user}"], "is a folder"),
     (["demos", "generate", "--only", "nosuch"], "invalid choice: 'nosuch'"),
+    (["demos", "record", "no-such-spec.toml"], "no-such-spec.toml"),
     (["demos", "check", "no-such.json"], "'no-such.json' is not a file"),
     (["demos", "check", "nosuch"], "neither a file nor a shipped set"),
     (["demos", "plot", "step", "-o", "{user}"], "is a folder"),
@@ -62,7 +67,7 @@ def test_every_subcommand_has_a_case():
     covered = {argv[0] for argv, _ in CASES}
     assert set(SUBCOMMANDS) <= covered, set(SUBCOMMANDS) - covered
     demos = {argv[1] for argv, _ in CASES if argv[0] == "demos"}
-    assert set(DEMOS_COMMANDS) - {"record"} <= demos, set(DEMOS_COMMANDS) - demos
+    assert set(DEMOS_COMMANDS) <= demos, set(DEMOS_COMMANDS) - demos
 
 
 @pytest.mark.parametrize("argv, message", CASES, ids=[" ".join(a)[:60] for a, _ in CASES])
