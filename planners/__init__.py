@@ -1,7 +1,8 @@
-"""planners: classic RRT (cRRT) and manifold RRT (mRRT) behind one API, with the paper's metrics."""
+"""planners: cRRT, mRRT and their RRT-Connect variants behind one API, with the paper's metrics."""
 
 from .base import TreePlanner
 from .config import ManifoldRRTConfig, RRTConfig
+from .connect import BidirectionalPlanner, ManifoldRRTConnect, RRTConnect, Tree
 from .evaluation import (
     EvaluationResult,
     Evaluator,
@@ -48,6 +49,10 @@ __all__ = [
     "ManifoldRRTConfig",
     "RRT",
     "ManifoldRRT",
+    "RRTConnect",
+    "ManifoldRRTConnect",
+    "BidirectionalPlanner",
+    "Tree",
     "TreePlanner",
     "PlanResult",
     "PlanMetrics",
