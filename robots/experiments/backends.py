@@ -16,7 +16,14 @@ from collections.abc import Callable
 from types import MappingProxyType
 
 import torchmanifold
-from planners import RRT, ManifoldRRT, ManifoldRRTConfig, RRTConfig
+from planners import (
+    RRT,
+    ManifoldRRT,
+    ManifoldRRTConfig,
+    ManifoldRRTConnect,
+    RRTConfig,
+    RRTConnect,
+)
 
 from ..exceptions import RobotError
 
@@ -35,9 +42,8 @@ def get(name: str) -> Backend:
         raise RobotError(f"unknown planner {name!r}; choose among {sorted(PLANNERS)}") from None
 
 
-def crrt(problem, evaluator, setup, settings, seed: int, models: dict):
-    """RRT in configuration space with the settings' norm (``settings.crrt_norm``)."""
-    rc = RRTConfig(
+def _crrt_config(setup, settings, seed: int) -> RRTConfig:
+    return RRTConfig(
         step_size=settings.step_scale * setup.step_size,
         goal_bias=settings.goal_bias,
         max_iterations=settings.max_iterations,
@@ -45,11 +51,20 @@ def crrt(problem, evaluator, setup, settings, seed: int, models: dict):
         seed=seed,
         max_time_s=settings.max_time_s,
     )
-    return RRT(problem, evaluator, rc).solve()
 
 
-def mrrt(problem, evaluator, setup, settings, seed: int, models: dict):
-    """mRRT on the task's learned manifold (each checkpoint is loaded once into ``models``)."""
+def crrt(problem, evaluator, setup, settings, seed: int, models: dict):
+    """RRT in configuration space with the settings' norm (``settings.crrt_norm``)."""
+    return RRT(problem, evaluator, _crrt_config(setup, settings, seed)).solve()
+
+
+def crrt_connect(problem, evaluator, setup, settings, seed: int, models: dict):
+    """RRT-Connect in cRRT's space (the settings of :func:`crrt`; goal bias unused)."""
+    return RRTConnect(problem, evaluator, _crrt_config(setup, settings, seed)).solve()
+
+
+def _mrrt_parts(setup, settings, seed: int, models: dict):
+    """The task's model (each checkpoint is loaded once into ``models``) and mRRT's config."""
     if setup.checkpoint not in models:
         models[setup.checkpoint] = torchmanifold.load(setup.checkpoint)
     mc = ManifoldRRTConfig(
@@ -62,10 +77,25 @@ def mrrt(problem, evaluator, setup, settings, seed: int, models: dict):
         backend=settings.backend,
         sampling=settings.sampling,
     )
-    return ManifoldRRT(problem, evaluator, models[setup.checkpoint], mc).solve()
+    return models[setup.checkpoint], mc
 
 
-PLANNERS = MappingProxyType({"cRRT": crrt, "mRRT": mrrt})
+def mrrt(problem, evaluator, setup, settings, seed: int, models: dict):
+    """mRRT on the task's learned manifold (each checkpoint is loaded once into ``models``)."""
+    model, mc = _mrrt_parts(setup, settings, seed, models)
+    return ManifoldRRT(problem, evaluator, model, mc).solve()
+
+
+def mrrt_connect(problem, evaluator, setup, settings, seed: int, models: dict):
+    """RRT-Connect on the task's learned manifold (the settings of :func:`mrrt`; goal bias
+    unused)."""
+    model, mc = _mrrt_parts(setup, settings, seed, models)
+    return ManifoldRRTConnect(problem, evaluator, model, mc).solve()
+
+
+PLANNERS = MappingProxyType(
+    {"cRRT": crrt, "mRRT": mrrt, "cRRT-Connect": crrt_connect, "mRRT-Connect": mrrt_connect}
+)
 """The planners of the experiments, by name (read-only)."""
 
 __all__ = ["PLANNERS", "Backend", "get"]

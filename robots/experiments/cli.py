@@ -474,7 +474,7 @@ def _plan(args) -> int:
             if not res.success:
                 return 1
             goal = res.q
-        planner = {"crrt": "cRRT", "mrrt": "mRRT"}[args.planner]
+        planner = args.planner
         rec = run_trial(
             setup, planner, args.seed, settings, robot=robot, evaluator=ev, goal=goal.tolist()
         )
@@ -751,14 +751,24 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
         f"{', '.join(without)} without) or demonstration files (default step kick backstep)",
     )
     p.add_argument(
+        "--planners",
+        nargs="+",
+        type=cc.planner_name,
+        metavar="NAME",
+        help=f"planners to compare, one column each, the first the ratios' baseline "
+        f"({', '.join(cc.PLANNER_NAMES)}; default crrt mrrt)",
+    )
+    p.add_argument(
         "--max-iterations",
         type=cc.positive_int,
         help="iteration budget per planning run (default 3000)",
     )
     p.add_argument("--seed", type=cc.seed, default=0, help="trial i uses planner seed SEED + i")
     p.add_argument(
-        "--out", type=cc.results_dir, default=Path("results/table1"),
-        help="results folder: new, empty, or an earlier result set (default results/table1)"
+        "--out",
+        type=cc.results_dir,
+        default=Path("results/table1"),
+        help="results folder: new, empty, or an earlier result set (default results/table1)",
     )
     p.add_argument("--no-render", action="store_true", help="skip the filmstrips and GIFs")
     cc.add_runner_arguments(p)
@@ -803,6 +813,8 @@ def _table1_config(args):
         kw["max_iterations"] = args.max_iterations
     if args.tasks:
         kw["tasks"] = tuple(args.tasks)
+    if args.planners:
+        kw["planners"] = tuple(args.planners)
     return ExperimentConfig(**kw)
 
 
@@ -986,7 +998,8 @@ def build_parser(command: str | None = None) -> Parser:
     ends.add_argument("--end-support", choices=("double", "left", "right"),
                       help="support phase the goal must be in (default: the task's)")  # fmt: skip
     pr = pp.add_argument_group("the planner")
-    pr.add_argument("--planner", choices=("crrt", "mrrt"), default="mrrt", help="default mrrt")
+    pr.add_argument("--planner", type=cc.planner_name, default="mRRT", metavar="NAME",
+                    help=f"one of {', '.join(cc.PLANNER_NAMES)} (default mrrt)")  # fmt: skip
     pr.add_argument("--seed", type=cc.seed, default=0, help="planner seed (default 0)")
     pr.add_argument("--max-iterations", type=cc.positive_int, default=3000, help="(3000)")
     pr.add_argument("--goal-bias", type=cc.probability, default=0.1, help="(0.1)")

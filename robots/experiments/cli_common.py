@@ -10,6 +10,28 @@ import argparse
 import math
 import os
 from pathlib import Path
+from types import MappingProxyType
+
+PLANNER_NAMES = MappingProxyType(
+    {
+        "crrt": "cRRT",
+        "mrrt": "mRRT",
+        "crrt-connect": "cRRT-Connect",
+        "mrrt-connect": "mRRT-Connect",
+    }
+)
+"""The command line's spellings of the registered planners (``backends.PLANNERS``; a test keeps
+the two in sync, so that the parser needs no planner import)."""
+
+
+def planner_name(text: str) -> str:
+    """A planner as the command line spells it (any case) -> its registered name."""
+    name = PLANNER_NAMES.get(text.lower())
+    if name is None:
+        raise argparse.ArgumentTypeError(
+            f"unknown planner {text!r}; choose among {', '.join(PLANNER_NAMES)}"
+        )
+    return name
 
 
 def positive_int(text: str) -> int:

@@ -55,7 +55,8 @@ class ExperimentConfig:
         manifold_tolerance: mRRT's start and goal must lie within this distance of the learned
             manifold (``ManifoldRRTConfig.manifold_tolerance``) [rad].
         planners: planners to run, names in the registry ``robots.experiments.backends``
-            (the report compares "cRRT" with "mRRT").
+            (the report has one column per planner in this order, and compares each with
+            the first, its ratios' baseline; the paper's values only for cRRT and mRRT).
         workers: parallel worker processes running trials (the default runner's).
         render: render one mRRT execution per task as a filmstrip and a GIF.
         out: results folder (written as one set, see :class:`robots.runner.ResultSet`).

@@ -14,6 +14,14 @@ import numpy as np
 from .config import METRIC_LABELS, PAPER_TABLE1, ExperimentConfig
 
 PLANNERS = ("cRRT", "mRRT")
+"""The default planners of the report, in column order; the first is the ratios' baseline."""
+
+PAPER_COLUMN = {"cRRT": 0, "mRRT": 1}
+"""Each planner the paper has -> its column in :data:`robots.experiments.config.PAPER_TABLE1`
+(any other planner has no paper values)."""
+
+COLOURS = ("tab:gray", "tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")
+"""Bar colours of the planners, in column order (repeated beyond six)."""
 
 
 def _stats(records: list[dict], task: str, planner: str, metric: str) -> tuple[float, float, int]:
@@ -29,10 +37,12 @@ def _fmt(v: float, metric: str) -> str:
     return f"{v:.4f}" if metric == "smoothness" else f"{v:.1f}"
 
 
-def _paper(metric: str, task: str, k: int) -> float | None:
-    """The paper's value of a metric for a task and planner (0: cRRT, 1: mRRT), or None."""
+def _paper(metric: str, task: str, planner: str) -> float | None:
+    """The paper's value of a metric for a task and planner, or None (a task or a planner
+    that the paper does not have)."""
     v = PAPER_TABLE1.get(metric, {}).get(task)
-    return None if v is None else v[k]
+    k = PAPER_COLUMN.get(planner)
+    return None if v is None or k is None else v[k]
 
 
 EXEC_ROW = "Executes start to goal as one motion"
@@ -40,9 +50,12 @@ ERROR_ROW = "Physical end error [mm] (median)"
 TIME_ROW = "Planning time [s]"
 
 
-def table_markdown(records: list[dict], tasks: tuple[str, ...]) -> str:
-    """The layout of seed Table 1: our mean +- std over successful trials, the paper's value in
-    brackets where the paper has the task (not for ``walk`` or a user's task).
+def table_markdown(
+    records: list[dict], tasks: tuple[str, ...], planners: tuple[str, ...] = PLANNERS
+) -> str:
+    """The layout of seed Table 1, one column per task and planner (in ``planners``' order):
+    our mean +- std over successful trials, the paper's value in brackets where the paper has
+    the task and the planner (not for ``walk``, a user's task or a planner such as cRRT-Connect).
 
     Below the paper's rows: successful trials; how many trials' paths executed start to goal
     as one continuous motion (a trial without a path counts as not executed) and the median
@@ -50,20 +63,20 @@ def table_markdown(records: list[dict], tasks: tuple[str, ...]) -> str:
     passed [mm] (rows the paper does not have; shown when the records carry an execution); and
     the mean planning time.
     """
-    head = "| Task | " + " | ".join(f"{t} {p}" for t in tasks for p in PLANNERS) + " |"
-    lines = [head, "|---|" + "---|" * (2 * len(tasks))]
+    head = "| Task | " + " | ".join(f"{t} {p}" for t in tasks for p in planners) + " |"
+    lines = [head, "|---|" + "---|" * (len(planners) * len(tasks))]
     for metric, label in METRIC_LABELS.items():
         cells = []
         for t in tasks:
-            for k, p in enumerate(PLANNERS):
+            for p in planners:
                 mean, std, n = _stats(records, t, p, metric)
-                paper = _paper(metric, t, k)
+                paper = _paper(metric, t, p)
                 ours = "n/a" if n == 0 else f"{_fmt(mean, metric)} ± {_fmt(std, metric)}"
                 cells.append(ours if paper is None else f"{ours} ({_fmt(paper, metric)})")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     succ, execd, err = [], [], []
     for t in tasks:
-        for p in PLANNERS:
+        for p in planners:
             rs = [r for r in records if r["task"] == t and r["planner"] == p]
             succ.append(f"{sum(r['success'] for r in rs)}/{len(rs)}")
             execd.append(f"{sum(bool(r.get('executable')) for r in rs)}/{len(rs)}")
@@ -75,7 +88,7 @@ def table_markdown(records: list[dict], tasks: tuple[str, ...]) -> str:
         lines.append(f"| {ERROR_ROW} | " + " | ".join(err) + " |")
     wall = []
     for t in tasks:
-        for p in PLANNERS:
+        for p in planners:
             rs = [_planning_time(r) for r in records if r["task"] == t and r["planner"] == p]
             wall.append(f"{np.mean(rs):.1f}" if rs else "n/a")
     lines.append(f"| {TIME_ROW} | " + " | ".join(wall) + " |")
@@ -86,26 +99,33 @@ def _planning_time(r: dict) -> float:
     return r["planning_time_s"] if "planning_time_s" in r else r["wall_time_s"]
 
 
-def relative_changes(records: list[dict], tasks: tuple[str, ...]) -> dict:
-    """mRRT versus cRRT, per task and pooled as the paper pools them (sums over tasks); the
-    paper's pooled values over the tasks it has (None if none)."""
+def relative_changes(
+    records: list[dict], tasks: tuple[str, ...], baseline: str = "cRRT", planner: str = "mRRT"
+) -> dict:
+    """``planner`` versus ``baseline`` (default mRRT versus cRRT), per task and pooled as the
+    paper pools them (sums over tasks); the paper's pooled values over the tasks it has (None
+    if none, or if the paper has not both planners)."""
     out = {"per_task": {}, "pooled": {}, "paper_pooled": {}}
     for metric in ("n_invalid", "n_samples", "path_length", "tree_size"):
         ours_c = ours_m = paper_c = paper_m = 0.0
         for t in tasks:
-            c, m = _stats(records, t, "cRRT", metric)[0], _stats(records, t, "mRRT", metric)[0]
+            c = _stats(records, t, baseline, metric)[0]
+            m = _stats(records, t, planner, metric)[0]
             out["per_task"].setdefault(t, {})[metric] = (m - c) / c if c else float("nan")
             ours_c, ours_m = ours_c + c, ours_m + m
-            pc, pm = _paper(metric, t, 0), _paper(metric, t, 1)
-            if pc is not None:
+            pc, pm = _paper(metric, t, baseline), _paper(metric, t, planner)
+            if pc is not None and pm is not None:
                 paper_c, paper_m = paper_c + pc, paper_m + pm
         out["pooled"][metric] = ours_m / ours_c if ours_c else float("nan")
         out["paper_pooled"][metric] = paper_m / paper_c if paper_c else None
     return out
 
 
-def bar_chart(records: list[dict], tasks: tuple[str, ...], path: Path) -> None:
-    """Grouped bars (mean, std error bars) per metric, the paper's values as black ticks."""
+def bar_chart(
+    records: list[dict], tasks: tuple[str, ...], path: Path, planners: tuple[str, ...] = PLANNERS
+) -> None:
+    """Grouped bars (mean, std error bars) per metric and planner, the paper's values as black
+    ticks where it has them."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -114,15 +134,16 @@ def bar_chart(records: list[dict], tasks: tuple[str, ...], path: Path) -> None:
     fig, axes = plt.subplots(1, len(METRIC_LABELS), figsize=(4 * len(METRIC_LABELS), 3.6))
     x = np.arange(len(tasks))
     for ax, (metric, label) in zip(axes, METRIC_LABELS.items(), strict=True):
-        for k, (p, colour) in enumerate(zip(PLANNERS, ("tab:gray", "tab:blue"), strict=True)):
+        width = 0.76 / len(planners)
+        for k, p in enumerate(planners):
             stats = [_stats(records, t, p, metric) for t in tasks]
             means, stds = [s[0] for s in stats], [s[1] for s in stats]
-            ax.bar(x + (k - 0.5) * 0.38, means, 0.38, yerr=stds, capsize=3, color=colour, label=p)
-            paper = [_paper(metric, t, k) for t in tasks]
+            at = x + (k - (len(planners) - 1) / 2) * width
+            colour = COLOURS[k % len(COLOURS)]
+            ax.bar(at, means, width, yerr=stds, capsize=3, color=colour, label=p)
+            paper = [_paper(metric, t, p) for t in tasks]
             paper = [np.nan if v is None else v for v in paper]
-            ax.plot(
-                x + (k - 0.5) * 0.38, paper, "k_", ms=14, mew=2, label="paper" if k == 0 else None
-            )
+            ax.plot(at, paper, "k_", ms=14, mew=2, label="paper" if k == 0 else None)
         ax.set_xticks(x, tasks)
         ax.set_title(label, fontsize=9)
     axes[0].legend(fontsize=8)
@@ -204,10 +225,11 @@ def write_set(results: dict, cfg: ExperimentConfig, rs, t0: float | None = None)
     records = results["records"]
     tasks = tuple(results["setups"])
     rs.write_text("trials.csv", trials_csv(records))
-    table = table_markdown(records, tasks)
+    planners = cfg.planners
+    table = table_markdown(records, tasks, planners)
     rs.write_text("table1.md", table + "\n")
-    rel = relative_changes(records, tasks)
-    bar_chart(records, tasks, rs.path("bars.png"))
+    rel = {p: relative_changes(records, tasks, planners[0], p) for p in planners[1:]}
+    bar_chart(records, tasks, rs.path("bars.png"), planners)
     strips = (
         render_executions(records, tasks, cfg, results["setups"], rs.path) if cfg.render else {}
     )
@@ -284,7 +306,7 @@ def _findings(records: list[dict], cfg: ExperimentConfig) -> list[str]:
                 "re-placement between segments, judged over the whole motion by the evaluator's "
                 "thresholds, then a final hold). The end error is the physical swing-sole position "
                 "against where the goal configuration puts it, in the stance frame."]  # fmt: skip
-        for p in PLANNERS:
+        for p in cfg.planners:
             bad = [r for r in records if r["planner"] == p and r["success"] and not r["executable"]]
             if bad:
                 why: dict = {}
@@ -293,7 +315,7 @@ def _findings(records: list[dict], cfg: ExperimentConfig) -> list[str]:
                 out.append(f"  {p}: {len(bad)} found paths did not execute ("
                            + ", ".join(f"{k}: {v}" for k, v in why.items()) + ").")  # fmt: skip
     tasks = list(dict.fromkeys(r["task"] for r in records))
-    if "walk" in tasks and "step" in tasks:
+    if "walk" in tasks and "step" in tasks and {"cRRT", "mRRT"} <= set(cfg.planners):
         rel = relative_changes(records, ("step", "walk"))["per_task"]
         s_smp, w_smp = -rel["step"]["n_samples"], -rel["walk"]["n_samples"]
         s_inv, w_inv = -rel["step"]["n_invalid"], -rel["walk"]["n_invalid"]
@@ -316,14 +338,12 @@ def numerics_line(results: dict) -> str:
 
 
 def _report_text(results, cfg, table, rel, strips) -> str:
-    records = results["records"]
-    inv, smp = rel["pooled"]["n_invalid"], rel["pooled"]["n_samples"]
-    p_inv, p_smp = rel["paper_pooled"]["n_invalid"], rel["paper_pooled"]["n_samples"]
-    paper_note = (
-        "" if p_inv is not None else " The paper has none of these tasks, so no comparison."
-    )
+    """The report; ``rel`` holds :func:`relative_changes` of each planner after the first
+    (the baseline) against it."""
+    records, planners = results["records"], cfg.planners
+    base = planners[0]
     lines = [
-        "# Table 1 reproduction: cRRT versus mRRT on the KHR-2HV",
+        f"# Table 1 reproduction: {' versus '.join(planners)} on the KHR-2HV",
         "",
         f"{cfg.trials} seeded trials per task and planner; machine: {platform.processor() or platform.machine()}, "
         f"{results.get('runner', {}).get('workers', cfg.workers)} workers; total time {results['total_time_s'] / 60:.1f} min "
@@ -335,26 +355,39 @@ def _report_text(results, cfg, table, rel, strips) -> str:
         "",
         table,
         "",
-        "## mRRT versus cRRT",
-        "",
-        f"- Invalid samples, pooled over tasks as in the paper: mRRT needs {inv:.1%} of cRRT's"
-        + ("." if p_inv is None else f" (paper: {p_inv:.1%}), {_direction(inv, p_inv)}."),
-        f"- Planning steps (samples), pooled: mRRT needs {smp:.1%} of cRRT's, a change of {smp - 1:+.1%}"
-        + ("." if p_smp is None else f" (paper: {p_smp - 1:+.1%}), {_direction(smp, p_smp)}."),
-        "",
-        "The paper's pooled values are over the tasks it has (step, kick, backstep)." + paper_note,
-        "",
     ]
+    for p, r in rel.items():
+        inv, smp = r["pooled"]["n_invalid"], r["pooled"]["n_samples"]
+        p_inv, p_smp = r["paper_pooled"]["n_invalid"], r["paper_pooled"]["n_samples"]
+        if p_inv is not None:
+            paper_note = ""
+        elif {base, p} <= set(PAPER_COLUMN):
+            paper_note = " The paper has none of these tasks, so no comparison."
+        else:
+            paper_note = f" The paper has no {' and no '.join(q for q in (base, p) if q not in PAPER_COLUMN)}."
+        lines += [
+            f"## {p} versus {base}",
+            "",
+            f"- Invalid samples, pooled over tasks as in the paper: {p} needs {inv:.1%} of {base}'s"
+            + ("." if p_inv is None else f" (paper: {p_inv:.1%}), {_direction(inv, p_inv)}."),
+            f"- Planning steps (samples), pooled: {p} needs {smp:.1%} of {base}'s, a change of {smp - 1:+.1%}"
+            + ("." if p_smp is None else f" (paper: {p_smp - 1:+.1%}), {_direction(smp, p_smp)}."),
+            "",
+            "The paper's pooled values are over the tasks it has (step, kick, backstep)."
+            + paper_note,
+            "",
+        ]
     lines += _findings(records, cfg)
-    lines += [
-        "",
-        "| task | invalid samples | samples | path length | tree size |",
-        "|---|---|---|---|---|",
-    ]
-    for t, d in rel["per_task"].items():
-        lines.append(
-            f"| {t} | {d['n_invalid']:+.1%} | {d['n_samples']:+.1%} | {d['path_length']:+.1%} | {d['tree_size']:+.1%} |"
-        )
+    for p, r in rel.items():
+        lines += [""] + ([f"{p} versus {base}:", ""] if len(rel) > 1 else [])
+        lines += [
+            "| task | invalid samples | samples | path length | tree size |",
+            "|---|---|---|---|---|",
+        ]
+        for t, d in r["per_task"].items():
+            lines.append(
+                f"| {t} | {d['n_invalid']:+.1%} | {d['n_samples']:+.1%} | {d['path_length']:+.1%} | {d['tree_size']:+.1%} |"
+            )
     lines += ["", "## Setup per task", "", "| task | step dx [rad] | tolerance | LSML held-out error | cached model |",
               "|---|---|---|---|---|"]  # fmt: skip
     for t, s in results["setups"].items():

@@ -157,3 +157,32 @@ def test_table_for_a_task_the_paper_lacks():
     table = table_markdown(records, ("mine",))  # no KeyError
     assert "| Average number of invalid samples | 5.0 ± 0.0 | 5.0 ± 0.0 |" in table
     assert relative_changes(records, ("mine",))["paper_pooled"]["n_samples"] is None
+
+
+def test_table_has_one_column_per_planner_and_paper_values_only_for_the_papers():
+    rec = dict(task="step", success=True, path_length=10, n_samples=20, tree_size=15,
+               n_invalid=5, smoothness=0.01, planning_time_s=1.0)  # fmt: skip
+    names = ("cRRT", "mRRT", "cRRT-Connect", "mRRT-Connect")
+    records = [dict(rec, planner=p, n_samples=20 + 10 * k) for k, p in enumerate(names)]
+    table = table_markdown(records, ("step",), names)
+    head = table.splitlines()[0]
+    assert head == "| Task | step cRRT | step mRRT | step cRRT-Connect | step mRRT-Connect |"
+    assert table.splitlines()[1] == "|---|---|---|---|---|"
+    row = next(line for line in table.splitlines() if line.startswith("| Average number of inv"))
+    assert row == (
+        "| Average number of invalid samples | 5.0 ± 0.0 (140.6) | 5.0 ± 0.0 (74.4) | 5.0 ± 0.0 "
+        "| 5.0 ± 0.0 |"
+    )
+    rel = relative_changes(records, ("step",), "mRRT", "mRRT-Connect")
+    assert rel["per_task"]["step"]["n_samples"] == pytest.approx((50 - 30) / 30)
+    assert rel["paper_pooled"]["n_samples"] is None  # the paper has no mRRT-Connect
+
+
+def test_table1_cli_takes_planners_in_cli_spelling():
+    from robots.experiments.cli import parse
+
+    cfg = parse(["--planners", "crrt", "mrrt", "crrt-connect", "mrrt-connect", "--quick"])
+    assert cfg.planners == ("cRRT", "mRRT", "cRRT-Connect", "mRRT-Connect")
+    assert parse(["--quick"]).planners == ("cRRT", "mRRT")
+    with pytest.raises(SystemExit):
+        parse(["--planners", "rrt-connect"])

@@ -23,6 +23,14 @@ def test_registry_has_both_planners():
     assert {"cRRT", "mRRT"} <= set(PLANNERS)
 
 
+def test_the_command_line_spells_every_registered_planner():
+    from robots.experiments.cli_common import PLANNER_NAMES, planner_name
+
+    assert sorted(PLANNER_NAMES.values()) == sorted(PLANNERS)
+    assert all(k == v.lower() for k, v in PLANNER_NAMES.items())
+    assert planner_name("MRRT-Connect") == "mRRT-Connect"
+
+
 def test_unknown_planner_is_an_error_not_mrrt():
     with pytest.raises(RobotError, match="unknown planner 'mRTT'"):
         backends.get("mRTT")

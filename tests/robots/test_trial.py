@@ -147,3 +147,25 @@ def test_smoothness_equals_the_planners():
         assert abs(smoothness(p) - ref) < 1e-12, (t, smoothness(p), ref)
     line = np.linspace(0, 1, 20)[:, None] * np.ones((1, 4))
     assert smoothness(line) < 1e-12
+
+
+@pytest.mark.parametrize("planner", ["cRRT-Connect", "mRRT-Connect"])
+def test_a_bidirectional_trial_ends_on_the_goal_with_edges_valid_forward(
+    planner, step_setup, robot, evaluator
+):
+    """RRT-Connect on the humanoid: the path ends on the goal configuration, every edge
+    re-judged by the rollout evaluator in the direction of motion passes, and the same seed
+    gives the same record."""
+    settings = PlannerSettings(max_iterations=600)
+    rec = run_trial(step_setup, planner, 1, settings, robot=robot, evaluator=evaluator)
+    assert rec["success"] and rec["end"] == "connected", rec["stop_reason"]
+    assert rec["planner"] == planner
+    path = torch.tensor(rec["path"], dtype=torch.float64)
+    assert float((path[-1] - torch.tensor(step_setup.goal)).abs().max()) <= 1e-9
+    assert float((path[0] - torch.tensor(step_setup.start)).abs().max()) == 0.0
+    ev = evaluator.evaluate(path[:-1], path[1:])
+    bad = [r for v, r in zip(ev.valid, ev.reasons, strict=True) if not bool(v)]
+    assert not bad, bad
+    again = run_trial(step_setup, planner, 1, settings, robot=robot, evaluator=evaluator)
+    strip = lambda r: {k: v for k, v in r.items() if not k.endswith("_time_s")}  # noqa: E731
+    assert strip(again) == strip(rec)
