@@ -185,6 +185,7 @@ class TaskGoalResult:
         target: (3,) the target asked for [m].
         target_yaw: the yaw asked for [rad], or None.
         end_support: the support phase asked for, or None.
+        stance: the stance foot the target is relative to ("l" or "r"), or None.
     """
 
     status: str
@@ -207,6 +208,7 @@ class TaskGoalResult:
     target: np.ndarray | None = None
     target_yaw: float | None = None
     end_support: str | None = None
+    stance: str | None = None
 
     @property
     def success(self) -> bool:
@@ -340,6 +342,7 @@ def solve_task_goal(
         target=target.copy(),
         target_yaw=target_yaw,
         end_support=end_support,
+        stance=stance,
     )
 
 
@@ -588,18 +591,27 @@ class TaskSpaceGoal(Goal):
         target=None,
         tolerance: float | None = None,
         kinematics: Kinematics | None = None,
-        stance: str = "r",
+        stance: str | None = None,
     ) -> TaskSpaceGoal:
         """The goal region of a solved target: samples are the candidates that passed (the
-        solved goal first); tolerance defaults to the larger of 3 mm and the solved error;
-        the target and the end support default to the result's.
+        solved goal first, once); tolerance defaults to the larger of 3 mm and the solved
+        error; the target, the end support and the stance foot default to the result's.
 
         Raises:
             UnreachableGoalError, UnstableGoalError: the result's status is not "ok".
+            InvalidConfigurationError: ``stance`` differs from the foot the result was solved
+                for (its target would be read in the other foot's frame).
         """
         result.raise_for_status()
+        if stance is not None and result.stance is not None and stance != result.stance:
+            raise InvalidConfigurationError(
+                f"stance {stance!r} differs from the result's {result.stance!r}: its target is "
+                "relative to that foot"
+            )
+        stance = stance or result.stance or "r"
         ok = [i for i, s in enumerate(result.candidate_static) if s == "ok"]
-        samples = np.concatenate([result.q[None], result.candidates[ok]])
+        others = [c for c in result.candidates[ok] if not np.array_equal(c, result.q)]
+        samples = np.concatenate([result.q[None], *([np.stack(others)] if others else [])])
         tol = max(3e-3, result.error) if tolerance is None else tolerance
         target = result.target if target is None else target
         if target is None:

@@ -512,9 +512,13 @@ def _plan(args) -> int:
         "path": rec["path"],
     }
     if not rec["success"]:
-        written = [str(p) for p in (args.output, args.csv) if p is not None]
-        print(f"planning failed ({rec['status']}, {rec['end']}): no path to the goal"
-              + (f"; {' and '.join(written)} not written" if written else ""))  # fmt: skip
+        print(f"planning failed ({rec['status']}, {rec['end']}): no path to the goal")
+        if args.output is not None:  # a record of the failure, which mrrt execute refuses
+            with atomic_path(args.output) as tmp:
+                tmp.write_text(json.dumps(doc, indent=1))
+            print(f"-> {args.output} (recorded as failed: mrrt execute refuses it)")
+        if args.csv is not None:  # a CSV cannot say so: no path CSV is left at that name
+            _drop_stale_path_csv(args.csv, names)
         return 1
     if args.output is not None:
         args.output.parent.mkdir(parents=True, exist_ok=True)
@@ -531,6 +535,26 @@ def _plan(args) -> int:
                 w.writerow([f"{v:.17g}" for v in row])
         print(f"-> {args.csv}")
     return 0
+
+
+def _drop_stale_path_csv(path: Path, names: list[str]) -> None:
+    """After a failed plan: remove an earlier run's path CSV at ``path`` (its header is the
+    joint names), which would otherwise pass for this run's; any other file is left alone."""
+    import csv
+
+    if not path.is_file() or path.is_symlink():
+        print(f"{path} not written (no path)")
+        return
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as f:
+            header = next(csv.reader(f), None)
+    except (OSError, UnicodeDecodeError, csv.Error):
+        header = None
+    if header is not None and [c.strip() for c in header] == names:
+        path.unlink()
+        print(f"{path} removed: it held an earlier run's path, not this run's")
+    else:
+        print(f"{path} not written (no path); the file there is not a path CSV and stays")
 
 
 # ------------------------------------------------------------------------------- execute
@@ -611,7 +635,7 @@ def _execute(args) -> int:
     import numpy as np
 
     from ..exceptions import InvalidConfigurationError
-    from ..sim import ExecutionConfig, execute_trajectory, save_trajectory, time_path
+    from ..sim import ExecutionConfig, execute, execute_trajectory, save_trajectory, time_path
     from ..sim.execution import fastest_target_step
 
     q, traj, defaults = _read_path(args.path)
@@ -676,18 +700,18 @@ def _execute(args) -> int:
             f"(speed fraction {traj.config.speed_fraction}, hold {traj.config.hold_time} s, "
             f"{comp})"
         )
-        res = execute_trajectory(
-            robot,
-            traj,
-            ev,
-            target=None if target is None else np.asarray(target, dtype=float),
-            stance=stance,
-            end_support=end_support,
-        )
+        aim = None if target is None else np.asarray(target, dtype=float)
+        if q is not None:  # a path: timed, compensated and judged as every experiment does
+            res = execute(robot, q, cfg, ev, target=aim, stance=stance, end_support=end_support)
+            traj = res.trajectory  # what was executed (the bare commands if those won)
+        else:  # an exported trajectory: its own servo commands, as they are
+            res = execute_trajectory(robot, traj, ev, aim, stance=stance, end_support=end_support)
     finally:
         ev.close()
     verdict = "EXECUTES" if res.valid else "FAILS"
     print(f"verdict: {verdict} ({res.reason})")
+    if q is not None and cfg.compensate and traj.offsets is None:
+        print("  (the compensated commands did not execute where the bare ones do: bare commands)")
     if failed is not None:
         print(f"  but planning failed ({failed}): this motion does not reach the planned goal")
     if not res.valid:

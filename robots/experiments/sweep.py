@@ -373,11 +373,14 @@ def read_grid_file(source: str | os.PathLike) -> dict[str, Any]:
     """
     path = resolve_grid_file(source)
     try:
-        size = path.stat().st_size
-        if size > MAX_GRID_FILE_BYTES:
-            raise SweepError(f"{path}: {size:,} bytes; a grid file has at most "
-                             f"{MAX_GRID_FILE_BYTES:,}")  # fmt: skip
-        text = path.read_text(encoding="utf-8-sig")
+        if not path.is_file():
+            raise SweepError(f"{path}: not a regular file")
+        with path.open("rb") as f:  # bounded: a file that grows or lies about its size too
+            data = f.read(MAX_GRID_FILE_BYTES + 1)
+        if len(data) > MAX_GRID_FILE_BYTES:
+            raise SweepError(f"{path}: more than {MAX_GRID_FILE_BYTES:,} bytes; a grid file "
+                             f"has at most {MAX_GRID_FILE_BYTES:,}")  # fmt: skip
+        text = data.decode("utf-8-sig")
         if path.suffix in (".yaml", ".yml"):
             raw = _read_yaml(path, text)
         else:

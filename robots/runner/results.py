@@ -13,7 +13,7 @@ Layout, for an output folder ``<parent>/<name>``:
 - ``<parent>/.<name>.previous/``: the set that the last commit replaced, kept whole so that a
   user can recover it (``mv .<name>.previous <other name>``). The commit after that deletes
   only the files its manifest lists; anything else found there is kept, renamed
-  ``.<name>.previous-<run id>``.
+  ``.<name>.previous-<run id>-XXXX``.
 - ``<parent>/.<name>.work/``: stable between runs: ``records.jsonl``, the records file that
   :func:`robots.runner.run_jobs` streams to and resumes from, and ``lock`` (one run at a time).
 - ``<parent>/.<name>.staging-XXXX/``: the set being written; renamed onto ``<name>`` by
@@ -201,6 +201,9 @@ def _remove_owned(folder: Path) -> list[str]:
     if manifest is not None:
         for name in _owned(manifest):
             f = folder / name
+            parents = [folder / p for p in PurePosixPath(name).parents if str(p) != "."]
+            if any(d.is_symlink() or not d.is_dir() for d in parents):
+                continue  # a folder link planted in the set: never delete through it
             if f.is_symlink() or f.is_file():
                 f.unlink()
     for top, dirs, _ in os.walk(folder, topdown=False):
@@ -295,8 +298,9 @@ class ResultSet:
         if self.previous.exists():
             left = _remove_owned(self.previous)
             if left:
-                keep = self.previous.with_name(f"{self.previous.name}-{self.run_id}")
-                os.rename(self.previous, keep)
+                keep = Path(tempfile.mkdtemp(prefix=f"{self.previous.name}-{self.run_id}-",
+                                             dir=self.previous.parent))  # fmt: skip
+                os.rename(self.previous, keep)  # onto the empty folder: a unique name
                 print(f"note: {keep} keeps {len(left)} file(s) that no result set wrote "
                       f"(first: {left[0]!r})", file=sys.stderr)  # fmt: skip
         os.rename(old, self.previous)

@@ -36,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=port, default=8080, help="port (default 8080; 0: any free)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to serve on (default 127.0.0.1: this machine only)")  # fmt: skip
-    p.add_argument("--planner", choices=("crrt", "mrrt"), default="mrrt",
+    p.add_argument("--planner", choices=tuple(cc.PLANNER_NAMES), default="mrrt",
                    help="planner of a target release (default mrrt)")  # fmt: skip
     p.add_argument("--seed", type=cc.seed, default=0, help="planner seed (default 0)")
     p.add_argument("--max-iterations", type=cc.positive_int, default=3000, help="(3000)")
@@ -54,7 +54,7 @@ def _config(args):
     return ViewerConfig(
         host=args.host,
         port=args.port,
-        planner={"crrt": "cRRT", "mrrt": "mRRT"}[args.planner],
+        planner=cc.PLANNER_NAMES[args.planner],
         seed=args.seed,
         settings=PlannerSettings(max_iterations=args.max_iterations),
         cache_dir=str(args.cache),

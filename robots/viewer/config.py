@@ -15,8 +15,8 @@ from ..experiments.trial import PlannerSettings
 from ..sim import ExecutionConfig
 from ..task_goals import TaskGoalConfig
 
-PLANNER_NAMES = ("mRRT", "cRRT")
-"""The planners a target release can use (``robots.experiments.PLANNERS``)."""
+PLANNER_NAMES = ("mRRT", "cRRT", "mRRT-Connect", "cRRT-Connect")
+"""The planners a target release can use (names in ``robots.experiments.PLANNERS``)."""
 
 
 def _number(name: str, v, lo: float, hi: float) -> None:
@@ -33,7 +33,7 @@ class ViewerConfig:
     Attributes:
         host: the address the page is served on ("127.0.0.1": this machine only).
         port: the port, in [0, 65535]; 0 takes any free one (8080 is viser's default).
-        planner: the planner of a target release, "mRRT" or "cRRT".
+        planner: the planner of a target release, one of :data:`PLANNER_NAMES`.
         seed: the planner's seed, in [0, 2**63).
         settings: planner settings (default Table 1's).
         execution: how a path is timed for execution (default ``ExecutionConfig()``).

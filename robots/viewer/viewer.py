@@ -20,7 +20,7 @@ from ..exceptions import RobotError, ViewerError
 from ..sim import Robot, RolloutConfig, RolloutEvaluator, execute, execute_trajectory
 from ..sim.support import Support
 from . import files
-from .config import ReleaseOutcome, ViewerConfig
+from .config import PLANNER_NAMES, ReleaseOutcome, ViewerConfig
 from .geoms import RobotGeoms
 from .tree import ChartView, RecordingEvaluator
 
@@ -361,7 +361,7 @@ class Viewer:
             self._verdict = g.add_markdown("")
         with g.add_folder("Target and planner"):
             g.add_markdown("Drag the gizmo at the swing foot and release it to plan there.")
-            self._planner = g.add_dropdown("planner", ("mRRT", "cRRT"),
+            self._planner = g.add_dropdown("planner", PLANNER_NAMES,
                                            initial_value=self.config.planner)
             self._seed = g.add_number("seed", self.config.seed, min=0, step=1)
             self._release = g.add_markdown("")

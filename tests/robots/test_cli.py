@@ -113,8 +113,8 @@ def test_plan_to_a_task_space_target_with_crrt(user_files, tmp_path, capsys):
     )
     out = capsys.readouterr().out
     assert "task-space goal [0.04, 0.09, 0.0] m: ok" in out, out
-    if "planning failed" in out:  # a failed plan writes no path
-        assert not path.exists()
+    if "planning failed" in out:  # a failed plan is recorded as failed
+        assert json.loads(path.read_text())["success"] is False
     else:
         doc = json.loads(path.read_text())
         assert doc["target"] == [0.04, 0.09, 0.0] and doc["end"] == "connected"
@@ -145,25 +145,27 @@ def test_a_path_with_a_bad_segment_fails_to_execute(user_files, tmp_path, capsys
 
 
 def test_a_failed_plan_is_never_executed_as_a_motion(user_files, tmp_path, capsys):
-    """One iteration cannot reach the goal: exit 1, no path file. A path file that says its
-    planning failed (as older versions wrote them) is refused in one line, and played only
-    with --anyway, which says so and still exits 1."""
-    model, path = user_files / "mine.safetensors", tmp_path / "p.json"
-    argv = ["plan", "--model", str(model), "--max-iterations", "1", "--planner", "crrt"]
-    assert main([*argv, "-o", str(path), "--csv", str(tmp_path / "p.csv")]) == 1
-    out = capsys.readouterr().out
-    assert "planning failed (iteration_limit, not reached)" in out, out
-    assert not path.exists() and not (tmp_path / "p.csv").exists()
-    ok = tmp_path / "ok.json"
-    assert main(["plan", "--model", str(model), "--max-iterations", "400", "--seed", "1",
-                 "-o", str(ok)]) == 0  # fmt: skip
-    doc = json.loads(ok.read_text())
+    """One iteration cannot reach the goal: exit 1, the path file recorded as failed (an
+    earlier run's path at the same names replaced, so it cannot pass for this run's), no path
+    CSV. Such a file is refused in one line, and played only with --anyway, which says so and
+    still exits 1."""
+    model, path, csv_path = user_files / "mine.safetensors", tmp_path / "p.json", tmp_path / "p.csv"
+    ok = ["plan", "--model", str(model), "--max-iterations", "400", "--seed", "1"]
+    assert main([*ok, "-o", str(path), "--csv", str(csv_path)]) == 0  # an earlier success
+    doc = json.loads(path.read_text())
     assert doc["end"] == "connected" and doc["success"] is True
     gap = np.abs(np.array(doc["path"][-1]) - np.array(doc["goal"])).max()
     assert gap <= 1e-9, gap  # end to end, mRRT: the path ends on the goal
+    argv = ["plan", "--model", str(model), "--max-iterations", "1", "--planner", "crrt"]
+    assert main([*argv, "-o", str(path), "--csv", str(csv_path)]) == 1
+    out = capsys.readouterr().out
+    assert "planning failed (iteration_limit, not reached)" in out, out
+    assert json.loads(path.read_text())["success"] is False and not csv_path.exists()
+    mine = tmp_path / "mine.csv"
+    mine.write_text("a,b\n1,2\n")  # not a path CSV: a failed plan leaves it alone
+    assert main([*argv, "--csv", str(mine)]) == 1
+    assert mine.read_text() == "a,b\n1,2\n"
     capsys.readouterr()
-    doc.update(success=False, status="iteration_limit", path=doc["path"][:-2])
-    path.write_text(json.dumps(doc))
     assert main(["execute", str(path)]) == 1
     out = capsys.readouterr().out
     assert out.count("\n") == 1 and "planning failed (iteration_limit)" in out, out

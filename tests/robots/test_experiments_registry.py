@@ -93,3 +93,10 @@ def test_generate_raises_robot_error(monkeypatch, robot):
     task = next(iter(gen.MOTIONS.values()))
     with pytest.raises(RobotError, match="fails its check"):
         gen.generate(robot, task, seed=0, evaluator=object())
+
+
+def test_the_viewer_offers_every_registered_planner():
+    from robots.experiments.backends import PLANNERS
+    from robots.viewer.config import PLANNER_NAMES
+
+    assert sorted(PLANNER_NAMES) == sorted(PLANNERS)

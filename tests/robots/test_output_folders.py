@@ -88,7 +88,7 @@ def test_a_file_added_to_the_previous_set_survives_the_next_commit(tmp_path):
     _commit(out, "B")
     (tmp_path / ".out.previous" / "plots" / "mine.png").write_bytes(b"png")
     _commit(out, "C")
-    kept = tmp_path / ".out.previous-C"
+    (kept,) = tmp_path.glob(".out.previous-C-*")
     assert (kept / "plots" / "mine.png").read_bytes() == b"png"
     assert sorted(str(p.relative_to(kept)) for p in kept.rglob("*") if p.is_file()) == [
         "plots/mine.png"
@@ -240,3 +240,39 @@ def test_a_home_folder_is_not_walked_whole(tmp_path):
     for i in range(50):
         (tmp_path / f"f{i}").write_text("x")
     assert len(foreign_entries(tmp_path, limit=4)) == 4
+
+
+def test_a_folder_link_planted_in_the_previous_set_is_never_deleted_through(tmp_path):
+    out = tmp_path / "out"
+    _commit(out, "A")
+    _commit(out, "B")  # A is the previous set; it owns plots/a.txt
+    victim_dir = tmp_path / "mine"
+    victim_dir.mkdir()
+    (victim_dir / "a.txt").write_text("precious")
+    previous = tmp_path / ".out.previous"
+    for f in (previous / "plots").iterdir():
+        f.unlink()
+    (previous / "plots").rmdir()
+    (previous / "plots").symlink_to(victim_dir, target_is_directory=True)
+    _commit(out, "C")  # A's files go, but nothing through the link
+    assert (victim_dir / "a.txt").read_text() == "precious"
+    kept = [p for p in tmp_path.iterdir() if p.name.startswith(".out.previous-C-")]
+    assert len(kept) == 1 and (kept[0] / "plots").is_symlink()  # the link, kept as found
+
+
+def test_two_leftover_previous_sets_in_one_run_get_distinct_names(tmp_path):
+    """Killed two-rename swaps leave old sets (.out.old-*) that the next run keeps as previous
+    sets; with files no set wrote in each, one run renames several aside: none is lost."""
+    import shutil
+
+    out = tmp_path / "out"
+    _commit(out, "0")
+    for tag in ("A", "B", "C"):
+        _commit(out, tag)
+        (tmp_path / ".out.previous" / f"note-{tag}.txt").write_text(tag)
+        if tag != "C":
+            shutil.copytree(tmp_path / ".out.previous", tmp_path / f".out.old-{tag}")
+    rs = ResultSet(out, run_id="D")  # recovers both old sets
+    rs.commit("report D")
+    notes = {p.name for p in tmp_path.rglob("note-*.txt")}  # the old sets were copies
+    assert notes == {"note-A.txt", "note-B.txt", "note-C.txt"}, notes  # none lost

@@ -303,3 +303,22 @@ def test_unreachable_reports_the_best_candidate_on_the_manifold():
     assert msg.startswith("unreachable: best error 20.0 mm on the manifold"), msg
     best, _, msg = _choose(fit, np.zeros(2, bool), np.zeros(2, bool), ["not reached"] * 2, cfg)
     assert "no candidate within" in msg and best == 1, msg
+
+
+def test_a_goal_region_keeps_the_stance_foot_of_its_result(robot):
+    """A result solved for one stance foot cannot silently become a goal in the other's frame."""
+    from robots.exceptions import InvalidConfigurationError
+    from robots.task_goals import TaskGoalResult
+
+    res = TaskGoalResult(
+        status="ok", message="ok", q=robot.stand.copy(), swing_position=np.zeros(3),
+        swing_yaw=0.0, error=0.0, yaw_error=None, support="double", manifold_residual=0.0,
+        off_manifold=0.0, candidates=robot.stand[None].copy(),
+        candidate_errors=np.zeros(1), candidate_static=["ok"], candidate_off_manifold=np.zeros(1),
+        iterations=1, time_s=0.0, target=np.array([0.0, 0.09, 0.0]), stance="l",
+    )  # fmt: skip
+    goal = TaskSpaceGoal.from_result(robot, res)
+    assert goal.stance == "l"
+    assert len(goal.samples) == 1  # the solved goal once, not again among the candidates
+    with pytest.raises(InvalidConfigurationError, match="differs from the result's 'l'"):
+        TaskSpaceGoal.from_result(robot, res, stance="r")
