@@ -4,8 +4,9 @@ PY := .venv/bin/python
 # The numerics-sensitive tests, run again by `make test-second-cpu` under another code path.
 NUMERICS_TESTS := tests/torchmanifold tests/planners tests/robots/test_task_goals.py \
 	tests/robots/test_table1.py::test_one_trial_reproduces_trial_0_of_the_readme_run
-# A second CPU, simulated: the opt-out numerics with MKL's AVX2 branch and ATen's default kernels.
-SECOND_CPU := MRRT_NUMERICS=native MKL_CBWR=AVX2 ATEN_CPU_CAPABILITY=default
+# A second CPU, simulated: the opt-out numerics with MKL's AVX2 branch and ATen's default kernels
+# (torch at one thread, as pinned: the thread count is another axis than the CPU's code paths).
+SECOND_CPU := MRRT_NUMERICS=native MKL_CBWR=AVX2 ATEN_CPU_CAPABILITY=default OMP_NUM_THREADS=1
 
 .PHONY: run test test-slow test-second-cpu lint bench setup
 setup:

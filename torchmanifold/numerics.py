@@ -19,6 +19,9 @@ variable                    pinned value                      what it pins
 ``NUMBA_CPU_NAME``          ``generic``                       Numba's code generation
 ``GLIBC_TUNABLES``          ``glibc.cpu.hwcaps=-AVX2,-FMA,    glibc's libm variants (exp, log,
                             -FMA4``                           sin, cos, pow, atan2, ...)
+``OMP_NUM_THREADS``,        ``1``                             torch's and MKL's thread count
+``MKL_NUM_THREADS``                                           (a parallel product splits its
+                                                              sums by it)
 =========================== ================================= ==================================
 
 Each is read once, when its library loads, and glibc's when the process starts, so the policy
@@ -88,6 +91,9 @@ class NumericsPolicy:
             value is kept (and reported by :func:`describe`).
         glibc_hwcaps: the ``glibc.cpu.hwcaps`` entry of ``GLIBC_TUNABLES``: the CPU features
             glibc's function variants may not use (other tunables are kept).
+        threads: ``OMP_NUM_THREADS`` and ``MKL_NUM_THREADS``, torch's and MKL's thread count:
+            a parallel matrix product or reduction splits its work by the thread count, so a
+            result's last bits depend on it (and so on the machine's core count).
     """
 
     mkl_cbwr: str = "COMPATIBLE"
@@ -97,6 +103,7 @@ class NumericsPolicy:
     numpy_disabled: str | None = None
     openblas_coretype: str = "Nehalem"
     glibc_hwcaps: str = "-AVX2,-FMA,-FMA4"
+    threads: str = "1"
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -116,6 +123,8 @@ class NumericsPolicy:
             "OPENBLAS_CORETYPE": self.openblas_coretype,
             "NUMBA_CPU_NAME": self.numba_cpu_name,
             "GLIBC_TUNABLES": f"glibc.cpu.hwcaps={self.glibc_hwcaps}",
+            "OMP_NUM_THREADS": self.threads,
+            "MKL_NUM_THREADS": self.threads,
         }
 
 

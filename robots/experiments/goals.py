@@ -699,7 +699,10 @@ def main(args: argparse.Namespace | Sequence[str] | None = None) -> int:
     from ..runner import ResultSet, RunInterrupted
 
     if not isinstance(args, argparse.Namespace):
-        args = parser().parse_args(None if args is None else list(args))
+        try:
+            args = parser().parse_args(None if args is None else list(args))
+        except SystemExit as e:  # --help (0) or a bad argument, its line already printed (2)
+            return e.code if isinstance(e.code, int) else 2
     try:
         cfg = config_from_args(args)
         cli_common.runner_config(args, Path("records.jsonl"))  # flags checked before any work

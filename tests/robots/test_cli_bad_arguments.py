@@ -40,7 +40,7 @@ CASES = [
     (["fit", "step", "-o", "{user}"], "is a folder"),
     (["fit", "step", "-o", "m.safetensors", "--n-iter", "0"], "--n-iter: expected an integer"),
     (["fit", "step", "-o", "m.safetensors", "--stride", "0"], "--stride: expected an integer"),
-    (["plan", "--planner", "rrt*"], "invalid choice: 'rrt*'"),
+    (["plan", "--planner", "rrt*"], "unknown planner 'rrt*'"),
     (["plan", "--demos", "step", "--goal-bias", "2"], "expected a number in [0, 1]"),
     (["plan", "--demos", "step", "--target", "0,0,x"], "'x' in '0,0,x' is not a number"),
     (["plan", "--demos", "step", "--target-yaw", "nan"], "expected a finite number"),

@@ -76,10 +76,17 @@ def test_float32_basis_far_away_is_finite_at_every_batch_size(sphere, sphere_mod
 
 @pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
 def test_basis_does_not_depend_on_batch_size(sphere, sphere_model, sphere_model32, dtype):
+    """Bit for bit at one thread (the pinned numerics' count): with more, MKL splits a product's
+    sums by the thread count and the batch size, so only the tolerance below holds."""
     model = sphere_model if dtype == torch.float64 else sphere_model32
     x = normal_offsets(sphere, sphere.sample(1000, seed=9), 0.05, seed=10).to(dtype)
-    big = model.tangent_basis(x)
-    assert torch.equal(big[:500], model.tangent_basis(x[:500]))
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        big = model.tangent_basis(x)
+        assert torch.equal(big[:500], model.tangent_basis(x[:500]))
+    finally:
+        torch.set_num_threads(threads)
     loop = torch.cat([model.tangent_basis(x[i : i + 1]) for i in range(0, 1000, 7)])
     tol = 1e-12 if dtype == torch.float64 else 1e-4  # B=1 runs a matrix-vector product
     assert_close(big[::7], loop, atol=tol, msg="batch vs one at a time:")
