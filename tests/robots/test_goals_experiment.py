@@ -162,9 +162,8 @@ def test_same_seed_same_records(mini):
     ],
 )
 def test_bad_arguments_exit_2(argv, tmp_path, capsys):
-    with pytest.raises(SystemExit) as e:
-        goals.main([*argv, "--out", str(tmp_path / "out")])
-    assert e.value.code == 2
+    assert goals.main([*argv, "--out", str(tmp_path / "out")]) == 2
+    assert "error:" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
 
