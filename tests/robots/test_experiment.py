@@ -20,6 +20,7 @@ from robots.experiments.cli import parse
 from torchmanifold import LSMLConfig
 
 
+@pytest.mark.slow  # 38 s; test_table1's 1-trial run is the default end-to-end check
 def test_reduced_run_end_to_end(tmp_path):
     out = tmp_path / "table1"
     cfg = ExperimentConfig(trials=1, seed=1, max_iterations=1000, out=out)

@@ -106,6 +106,7 @@ def mini(tmp_path_factory):
     return out, first
 
 
+@pytest.mark.slow  # a mini goals run (45 s); the goals' parts are tested above
 def test_mini_run_outputs(mini):
     out, first = mini
     for name in ("trials.csv", "targets.csv", "summary.csv", "goals.json", "goals.png",
@@ -136,6 +137,7 @@ def test_mini_run_outputs(mini):
     assert "kick_reach=0.045" in report and "interpolation" in report
 
 
+@pytest.mark.slow  # a mini goals run (45 s); the goals' parts are tested above
 def test_same_seed_same_records(mini):
     """The second run (same seed, fresh records) gives the first run's records, timings aside,
     and the same CSV but for the planning times."""
@@ -185,6 +187,7 @@ def test_quick_run(tmp_path):
     assert list(rows[0])[: len(ISSUE_COLUMNS)] == ISSUE_COLUMNS
 
 
+@pytest.mark.slow  # a mini goals run (45 s); the goals' parts are tested above
 def test_resume_keeps_the_finished_trials(mini, capsys):
     """--resume after a complete run runs nothing again and writes the same records."""
     out, first = mini

@@ -31,7 +31,7 @@ def _children(pid: int) -> list[int]:
     return out
 
 
-@pytest.mark.parametrize("workers", ["1", "2"])
+@pytest.mark.parametrize("workers", ["1", pytest.param("2", marks=pytest.mark.slow)])  # 30 s
 def test_sigterm_during_training_leaves_nothing_half_written(tmp_path, workers):
     out, models = tmp_path / "table1", tmp_path / "models"
     cmd = [sys.executable, "-m", "robots.experiments", *ARGS, "--workers", workers]

@@ -216,6 +216,7 @@ def test_a_tiny_sweep_writes_records_points_report_and_plots(tmp_path, cache):
     assert f"| {ratio:.2f} |" in line
 
 
+@pytest.mark.slow  # 24 s / 16 s; the runner's Ray and resume tests cover both
 def test_resume_after_a_partial_run_runs_only_the_rest(tmp_path, monkeypatch):
     out = tmp_path / "sweep"
     # a fresh model cache: the first run trains, the resumed one loads (same job params)
@@ -242,6 +243,7 @@ def test_resume_after_a_partial_run_runs_only_the_rest(tmp_path, monkeypatch):
     assert sweep["n_resumed"] == 2
 
 
+@pytest.mark.slow  # 24 s / 16 s; the runner's Ray and resume tests cover both
 def test_a_sweep_on_ray_gives_the_local_records(tmp_path, cache):
     ray = pytest.importorskip("ray")
     assert not ray.is_initialized()

@@ -87,6 +87,7 @@ def test_results_are_one_set_and_an_interrupted_run_resumes(tmp_path, monkeypatc
     assert read_result_set(out)["run_id"] == again["run_id"] != first["run_id"]
 
 
+@pytest.mark.slow  # 20 s; test_experiment covers a task without paper values
 def test_table_for_a_task_without_paper_values(tmp_path, tiny):
     res = table1.run(tiny("walk", tasks=("walk",), max_iterations=30), progress=False)
     table = (tmp_path / "walk" / "table1.md").read_text()
