@@ -5,8 +5,9 @@ Names are imported on first use (PEP 562), so that ``mrrt --help`` loads neither
 MuJoCo; ``from robots import load`` works as before.
 """
 
-import importlib
 import os
+
+from torchmanifold._lazy import lazy_namespace
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # must precede the first import of mujoco
 
@@ -59,16 +60,4 @@ _SUBMODULES = (
 __all__ = list(_NAMES)
 
 
-def __getattr__(name: str):
-    if name in _NAMES:
-        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
-    elif name in _SUBMODULES:
-        value = importlib.import_module(f".{name}", __name__)
-    else:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__, *_SUBMODULES})
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _NAMES, _SUBMODULES)

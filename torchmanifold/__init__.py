@@ -4,7 +4,7 @@ Names are imported on first use (PEP 562), so that ``torchmanifold.numerics`` ca
 numerics before torch loads; ``from torchmanifold import fit_lsml`` works as before.
 """
 
-import importlib
+from ._lazy import lazy_namespace
 
 _NAMES = {
     "LSML": "lsml",
@@ -44,16 +44,4 @@ _SUBMODULES = ("datasets", "testing", "numerics")
 __all__ = [*_NAMES, *_SUBMODULES]
 
 
-def __getattr__(name: str):
-    if name in _NAMES:
-        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
-    elif name in _SUBMODULES:
-        value = importlib.import_module(f".{name}", __name__)
-    else:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _NAMES, _SUBMODULES)

@@ -3,7 +3,7 @@
 Names are imported on first use (PEP 562); :mod:`.names` holds the shipped names without NumPy.
 """
 
-import importlib
+from torchmanifold._lazy import lazy_namespace
 
 _NAMES = {
     "Task": "task",
@@ -35,13 +35,4 @@ _NAMES = {
 __all__ = list(_NAMES)
 
 
-def __getattr__(name: str):
-    if name not in _NAMES:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _NAMES)

@@ -7,7 +7,7 @@ starting a :class:`Viewer` needs viser. Nothing here names a particular robot: i
 :class:`robots.sim.Robot` whose spec has two feet.
 """
 
-import importlib
+from torchmanifold._lazy import lazy_namespace
 
 _NAMES = {
     "Viewer": "viewer",
@@ -28,11 +28,4 @@ _NAMES = {
 __all__ = sorted(_NAMES)
 
 
-def __getattr__(name: str):
-    if name not in _NAMES:
-        raise AttributeError(f"module 'robots.viewer' has no attribute {name!r}")
-    return getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
-
-
-def __dir__() -> list[str]:
-    return __all__
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _NAMES)
