@@ -201,6 +201,7 @@ def set_environment(mode: str | None = None) -> str | None:
     loaded = sorted(m for m in _LIBRARIES if m in sys.modules)
     if need and loaded:
         return f"{', '.join(loaded)} already loaded"
+    os.environ.pop(_RESTARTED, None)  # pinned: a child that needs its own restart may have it
     return None
 
 

@@ -275,7 +275,8 @@ def demos_dir(text: str) -> Path:
 def results_dir(text: str) -> Path:
     """A result set's folder (``--out`` of table1, goals and sweep): new, empty or an earlier
     result set of this project, never a folder of other files (see
-    :func:`robots.runner.check_output_dir`). Nothing is written by the check."""
+    :func:`robots.runner.check_output_dir`). The check leaves nothing behind (its write probe
+    is a folder made and removed at once)."""
     from ..runner import OutputDirError, check_output_dir
 
     try:
