@@ -17,6 +17,7 @@ from enum import Enum
 import numpy as np
 import torch
 
+from .base import DEGENERATE_RTOL, _Connection
 from .evaluation import evaluate_guarded
 from .exceptions import InvalidProblemError
 from .manifold_rrt import ManifoldRRT
@@ -24,13 +25,9 @@ from .metrics import smoothness_nrmse
 from .result import PlanMetrics, PlanResult, PlanStatus
 from .rrt import RRT
 
-DEGENERATE_RTOL = 1e-9
-"""A step shorter than this fraction of the step size (largest coordinate change) adds no
-vertex, as in :data:`planners.base.DEGENERATE_RTOL`."""
-
-MAX_STEP_FACTOR = 2
+MAX_STEP_FACTOR = _Connection.MAX_STEP_FACTOR
 """A CONNECT step may take at most ``MAX_STEP_FACTOR * ceil(d / dx) + 1`` extensions for a
-first distance d (as the goal connection of :class:`planners.TreePlanner`)."""
+first distance d (the goal connection's own bound, :class:`planners.base._Connection`)."""
 
 
 class Tree:
