@@ -6,8 +6,8 @@ stance sole's heading; the stance sole flat on the floor), optionally with a yaw
 
 Method: tangent-projected, damped Gauss-Newton (Levenberg-Marquardt) steps on the manifold,
 from R starts at once. With p(x) the swing-sole position from :class:`robots.Kinematics`
-(pytorch-kinematics, batched, differentiable), e = p(x) - p*, J = de/dx (B, 3, 10) by autograd
-and Q = orth(H(x)) (B, 10, d) the learned tangent basis, each start takes
+(pytorch-kinematics, batched, differentiable), e = p(x) - p*, J = de/dx (B, 3, D) by autograd
+and Q = orth(H(x)) (B, D, d) the learned tangent basis, each start takes
 
     du = -(A^T A + lambda I)^{-1} A^T e,    A = J Q,    x <- Proj(clip(x + s Q du)),
 
@@ -51,10 +51,11 @@ from planners import Goal
 from torchmanifold import LSML, Projection, ProjectionConfig
 
 from .exceptions import InvalidConfigurationError, RobotError
-from .khr2hv import Humanoid
-from .sim import EndSupport, Kinematics, RolloutEvaluator
+from .sim import EndSupport, Kinematics, Robot, RolloutEvaluator
 
 SUPPORTS = ("double", "left", "right")
+FEET = ("l", "r")
+"""The stance and swing feet's short names (:class:`robots.sim.Support` sides)."""
 PROJECTION_STARTS = ("previous", "anchor", "auto")
 MRRT_MANIFOLD_TOLERANCE = 0.05
 """mRRT's ``manifold_tolerance`` in the experiments
@@ -162,7 +163,7 @@ class TaskGoalResult:
     Attributes:
         status: "ok", "unreachable" or "unstable".
         message: "ok", "unreachable: best error X mm" or why the reached goals were refused.
-        q: (10,) the goal configuration (the best candidate, also when status is not "ok")
+        q: (D,) the goal configuration (the best candidate, also when status is not "ok")
             [rad].
         swing_position: (3,) achieved swing-sole position in the stance frame (kinematics) [m].
         swing_yaw: achieved swing-sole yaw relative to the stance sole [rad].
@@ -172,7 +173,7 @@ class TaskGoalResult:
         manifold_residual: tangential residual of the goal's last projection [rad].
         off_manifold: distance of the goal from its projection started at the nearest
             training point (what mRRT's ``manifold_tolerance`` bounds) [rad].
-        candidates: (R, 10) every start's end point [rad].
+        candidates: (R, D) every start's end point [rad].
         candidate_errors: (R,) their foot errors [m].
         candidate_static: R strings: the static check's reason per candidate ("ok", the
             evaluator's reason, "wrong support: ...", "off the manifold: ..." or "not
@@ -235,11 +236,11 @@ class TaskGoalResult:
 def swing_pose(
     kin: Kinematics, q: torch.Tensor, stance: str = "r"
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Swing-sole position and yaw in the stance frame, differentiable: (B, 10) -> (B, 3), (B,).
+    """Swing-sole position and yaw in the stance frame, differentiable: (B, D) -> (B, 3), (B,).
 
     Args:
         kin: the kinematics.
-        q: (B, 10) planning configurations [rad].
+        q: (B, D) planning configurations [rad].
         stance: "l" or "r".
     """
     feet = kin.foot_poses(q, stance=stance)
@@ -254,7 +255,7 @@ def swing_pose(
 
 
 def solve_task_goal(
-    robot: Humanoid,
+    robot: Robot,
     model: LSML,
     target,
     target_yaw: float | None = None,
@@ -271,8 +272,8 @@ def solve_task_goal(
     reach the target (:func:`_static_check`) and the choice among them (:func:`_choose`).
 
     Args:
-        robot: the humanoid.
-        model: the task's learned manifold (D = 10 planning joints).
+        robot: a robot with feet (:class:`robots.sim.Robot`).
+        model: the task's learned manifold (D = the robot's ``dim`` planning joints).
         target: (3,) swing-sole position in the stance frame [m].
         target_yaw: optional swing-sole yaw relative to the stance sole [rad].
         stance: the stance foot, "l" or "r" (the shipped tasks stand on the right foot).
@@ -290,7 +291,7 @@ def solve_task_goal(
     """
     t0 = time.perf_counter()
     cfg = config or TaskGoalConfig()
-    target = _check_arguments(model, target, stance, end_support)
+    target = _check_arguments(robot, model, target, stance, end_support)
     kin = kinematics or Kinematics(robot)
     if cfg.projection_start == "auto":
         args = (robot, model, target, target_yaw, stance, end_support, evaluator)
@@ -346,20 +347,39 @@ def solve_task_goal(
     )
 
 
-def _check_arguments(model: LSML, target, stance: str, end_support: str | None) -> np.ndarray:
+def check_stance(robot, stance: str) -> None:
+    """A task-space goal's stance foot: one of the robot's feet ("l" or "r", the sides of
+    :class:`robots.sim.Support`); a robot without feet has no such goal.
+
+    Raises:
+        InvalidConfigurationError: a fixed-base robot, or another stance.
+    """
+    if not isinstance(robot, Robot) or getattr(robot, "sites", None) is None:
+        raise InvalidConfigurationError(
+            "a task-space goal on the manifold places the swing foot relative to the stance "
+            f"foot; {type(robot).__name__} has no feet (a fixed-base robot's targets: its "
+            "registry driver's solve_target)"
+        )
+    if stance not in FEET:
+        raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
+
+
+def _check_arguments(
+    robot, model: LSML, target, stance: str, end_support: str | None
+) -> np.ndarray:
     """The target as a (3,) float array, after checking every argument of the solver."""
     target = np.asarray(target, dtype=float)
     if target.shape != (3,) or not np.isfinite(target).all():
         raise InvalidConfigurationError(f"target must be a finite (3,) array [m]; got {target}")
-    if stance not in ("l", "r"):
-        raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
+    check_stance(robot, stance)
     if end_support is not None and end_support not in SUPPORTS:
         raise InvalidConfigurationError(
             f"end_support must be one of {SUPPORTS} or None; got {end_support!r}"
         )
-    if model.ambient_dim != 10:
+    if model.ambient_dim != robot.dim:
         raise InvalidConfigurationError(
-            f"the model must live in the 10 planning joints; got D={model.ambient_dim}"
+            f"the model must live in the robot's {robot.dim} planning joints; "
+            f"got D={model.ambient_dim}"
         )
     return target
 
@@ -369,7 +389,7 @@ class _Fit:
     """The least-squares loop's end points.
 
     Attributes:
-        x: (R, 10) every start's end point [rad].
+        x: (R, D) every start's end point [rad].
         errors: (R,) their foot errors [m].
         pos: (R, 3) their swing-sole positions in the stance frame [m].
         yaw: (R,) their swing-sole yaws [rad].
@@ -396,7 +416,7 @@ def _least_squares(robot, model, kin, target, target_yaw, stance, cfg) -> _Fit:
     lo = torch.tensor(robot.planning_lower, dtype=dtype)
     hi = torch.tensor(robot.planning_upper, dtype=dtype)
 
-    def residual(x: torch.Tensor) -> torch.Tensor:  # (B, 10) -> (B, 3 or 4)
+    def residual(x: torch.Tensor) -> torch.Tensor:  # (B, D) -> (B, 3 or 4)
         pos, yaw = swing_pose(kin, x, stance)
         r = pos - tgt
         if target_yaw is None:
@@ -408,7 +428,7 @@ def _least_squares(robot, model, kin, target, target_yaw, stance, cfg) -> _Fit:
     with torch.no_grad():
         start_err = residual(anchors).norm(dim=1)
     r = min(cfg.n_starts, len(anchors))
-    x = anchors[start_err.argsort()[:r]].clone()  # (R, 10)
+    x = anchors[start_err.argsort()[:r]].clone()  # (R, D)
     proj = Projection(model, cfg.projection)
     anchor_start = cfg.projection_start == "anchor"
     cap = cfg.max_step * model.neighbour_scale
@@ -431,15 +451,15 @@ def _least_squares(robot, model, kin, target, target_yaw, stance, cfg) -> _Fit:
                 for k in range(e.shape[1])
             ],
             1,
-        )  # (A, m, 10)
+        )  # (A, m, D)
         e = e.detach()
         with torch.no_grad():
-            q = model.tangent_basis(xa.detach())  # (A, 10, d)
+            q = model.tangent_basis(xa.detach())  # (A, D, d)
             a = jac @ q  # (A, m, d)
             eye = torch.eye(q.shape[-1], dtype=dtype)
             lhs = a.transpose(1, 2) @ a + cfg.damping * eye
             du = -torch.linalg.solve(lhs, (a.transpose(1, 2) @ e[..., None]))[..., 0]  # (A, d)
-            step = (q @ du[..., None])[..., 0] * trust[idx, None]  # (A, 10)
+            step = (q @ du[..., None])[..., 0] * trust[idx, None]  # (A, D)
             n = step.norm(dim=1, keepdim=True)
             step = step * (cap / n.clamp_min(cap))
             cand = torch.minimum(torch.maximum(xa.detach() + step, lo), hi)
@@ -545,7 +565,7 @@ class TaskSpaceGoal(Goal):
     it, so a path ends on the solved goal itself.
 
     Args:
-        robot: the humanoid.
+        robot: a robot with feet (:class:`robots.sim.Robot`).
         target: (3,) swing-sole target in the stance frame [m].
         samples: (S, dim) goal configurations to sample from [rad].
         tolerance: foot error under which a configuration satisfies the goal [m].
@@ -558,7 +578,7 @@ class TaskSpaceGoal(Goal):
 
     def __init__(
         self,
-        robot: Humanoid,
+        robot: Robot,
         target,
         samples,
         tolerance: float = 3e-3,
@@ -571,8 +591,7 @@ class TaskSpaceGoal(Goal):
             raise InvalidConfigurationError(
                 f"tolerance must be a number > 0 [m]; got {tolerance!r}"
             )
-        if stance not in ("l", "r"):
-            raise InvalidConfigurationError(f"stance must be 'l' or 'r'; got {stance!r}")
+        check_stance(robot, stance)
         super().__init__(tolerance)
         self.kinematics = kinematics or Kinematics(robot)
         self.target = torch.tensor(np.asarray(target, dtype=float), dtype=self.kinematics.dtype)
@@ -586,7 +605,7 @@ class TaskSpaceGoal(Goal):
     @classmethod
     def from_result(
         cls,
-        robot: Humanoid,
+        robot: Robot,
         result: TaskGoalResult,
         target=None,
         tolerance: float | None = None,

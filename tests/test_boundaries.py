@@ -84,3 +84,54 @@ def test_all_names_exist(package):
     mod = importlib.import_module(package)
     missing = [n for n in mod.__all__ if not hasattr(mod, n)]
     assert missing == []
+
+
+ROBOT_NAMES = (
+    r"khr|humanoid|\barm\b|\bpanda\b"
+    r"|(?:from|import)\s+(?:robots)?\.+(?:khr2hv|arm)\b|robots\.(?:khr2hv|arm)\b"
+)
+"""A robot named in code: either robot's name, or an import of its package."""
+
+
+def _robot_mentions(paths) -> list[str]:
+    hits = []
+    for src in paths:
+        for i, line in enumerate(src.read_text().splitlines(), 1):
+            if re.search(ROBOT_NAMES, line, re.IGNORECASE):
+                hits.append(f"{src.parent.name}/{src.name}:{i}: {line.strip()}")
+    return hits
+
+
+def test_robot_agnostic_modules_name_no_robot():
+    """The task-space goals, the experiments (trial core, Table 1, goals, sweep, report, CLI)
+    and the registry name no robot: each task's robot comes from robots/data/robots.toml."""
+    root = Path(__file__).resolve().parents[1] / "robots"
+    paths = [root / "task_goals.py", root / "registry.py", *sorted(root.glob("experiments/**/*.py"))]
+    assert _robot_mentions(paths) == []
+
+
+def test_robot_names_pattern_catches_a_robot_import(tmp_path):
+    """The check above can fail: an import of a robot's package is a hit."""
+    (tmp_path / "a" / "b").mkdir(parents=True)
+    src = tmp_path / "a" / "b" / "m.py"
+    src.write_text("x = 1\nfrom ..khr2hv import load\nfrom ..robots_extra import y\n")
+    assert [h.split(":")[1] for h in _robot_mentions([src])] == ["2"]
+
+
+REGISTRY_LIGHT = """
+import sys
+from robots.registry import registry
+r = registry()
+print([r.driver(n).name for n in r.names] == list(r.names), "mujoco" in sys.modules,
+      "numpy" in sys.modules)
+"""
+
+
+def test_registry_drivers_load_without_mujoco():
+    """Every shipped driver imports (and names itself) without NumPy or MuJoCo, so the CLI's
+    parser can list the robots' tasks."""
+    out = subprocess.run(
+        [sys.executable, "-c", REGISTRY_LIGHT], capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["True", "False", "False"]

@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from ..exceptions import InvalidConfigurationError
+from .joints import JOINTS
 
 ASSETS = Path(__file__).resolve().parents[1] / "assets" / "arm"
 """The arm's asset folder (menagerie layout: arm.xml, scene.xml, README.md, LICENSE and the
@@ -18,7 +19,6 @@ MODEL_XML = ASSETS / "arm.xml"
 SCENE_XML = ASSETS / "scene.xml"
 """The arm on its table with the box obstacle: what :func:`load` loads."""
 
-JOINTS = tuple(f"joint{i}" for i in range(1, 8))
 # arm.md's speed limits [rad/s] (the MJCF has no field for them)
 MAX_SPEED = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)
 # arm.md's modified DH table: (a_{i-1} [m], d_i [m], alpha_{i-1} [rad]), joints 1-7, the flange

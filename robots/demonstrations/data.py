@@ -92,9 +92,9 @@ class Demonstrations:
 
     Attributes:
         task: task name.
-        joint_names: the 10 planning joints, the column order of every trajectory.
+        joint_names: the robot's planning joints, the column order of every trajectory.
         dt: sampling period [s].
-        trajectories: list of (T_i, 10) arrays [rad]; trajectories[0] is the original.
+        trajectories: list of (T_i, dim) arrays [rad]; trajectories[0] is the original.
         metadata: provenance: generator settings, tries and rejections, nominal keyframes.
         keyframes: per trajectory, the sole keyframes it was played from, or None (unknown,
             e.g. imported); None altogether when no trajectory has any.
@@ -136,18 +136,24 @@ class Demonstrations:
 
     @property
     def original(self) -> np.ndarray:
-        """(T, 10) the hand-crafted trajectory."""
+        """(T, dim) the original trajectory."""
         return self.trajectories[0]
 
     @property
     def start(self) -> np.ndarray:
-        """(10,) the planning problem's start: the original's first point."""
+        """(dim,) the planning problem's start: the original's first point."""
         return self.original[0]
 
     @property
     def goal(self) -> np.ndarray:
-        """(10,) the planning problem's goal: the original's last point."""
+        """(dim,) the planning problem's goal: the original's last point."""
         return self.original[-1]
+
+    @property
+    def robot(self) -> str:
+        """The registered robot these are of: ``metadata["robot"]``, else the registry's
+        default robot (files written before robots were named)."""
+        return _file_robot(None, self.metadata)
 
     @property
     def parameter(self) -> dict[str, Any] | None:
@@ -220,7 +226,7 @@ def _encode(x: Any, indent: int = 0) -> str:
 
 def dumps(demos: Demonstrations, joint_names: Sequence[str] | None = None) -> str:
     """The canonical text of a demonstration file (validated first; ``joint_names``: the
-    expected column order, default the KHR-2HV's 10 planning joints)."""
+    expected column order, default the planning joints of the robot the metadata names)."""
     doc = demos.to_json()
     _validate(doc, None, joint_names)
     try:
@@ -240,8 +246,8 @@ def save(
     Args:
         demos: the demonstrations.
         path: the file.
-        joint_names: the expected column order (another robot's joints); default the
-            KHR-2HV's 10 planning joints.
+        joint_names: the expected column order; default the planning joints of the robot
+            ``metadata["robot"]`` names (the registry's default robot where it names none).
 
     Raises:
         DemonstrationFormatError: the demonstrations would not make a valid file.
@@ -258,11 +264,25 @@ def save(
 # ------------------------------------------------------------------------------------ reading
 
 
-@functools.cache
-def _khr2hv_joints() -> tuple[str, ...]:
-    from .. import load as load_robot
+def robot_joints(robot: str | None = None) -> tuple[str, ...]:
+    """The planning joints of a registered robot (None: the registry's default robot), the
+    column order its demonstration files must have."""
+    from ..registry import driver
 
-    return tuple(load_robot().planning_joints)
+    return tuple(driver(robot).planning_joints)
+
+
+def _file_robot(path, meta: Any) -> str:
+    """The robot a file's metadata names (``metadata.robot``), else the registry's default."""
+    from ..registry import registry
+
+    reg = registry()
+    robot = meta.get("robot") if isinstance(meta, dict) else None
+    if robot is None:
+        return reg.default
+    if robot not in reg.names:
+        _fail(path, "metadata.robot", f"unknown robot {robot!r}; registered: {list(reg.names)}")
+    return robot
 
 
 def _fail(path, fld, problem):
@@ -340,7 +360,8 @@ def _validate(raw: Any, path, joint_names: Sequence[str] | None) -> Demonstratio
     names = raw["joint_names"]
     if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
         _fail(path, "joint_names", f"expected a list of joint names; got {names!r:.60}")
-    expected = tuple(joint_names) if joint_names is not None else _khr2hv_joints()
+    robot = _file_robot(path, raw["metadata"])
+    expected = tuple(joint_names) if joint_names is not None else robot_joints(robot)
     if tuple(names) != expected:
         missing = [n for n in expected if n not in names]
         unknown = [n for n in names if n not in expected]
@@ -410,7 +431,8 @@ def read(path: str | os.PathLike, joint_names: Sequence[str] | None = None) -> D
 
     Args:
         path: the file.
-        joint_names: the expected column order; default the KHR-2HV's 10 planning joints.
+        joint_names: the expected column order; default the planning joints of the robot the
+            file's ``metadata.robot`` names (the registry's default robot where none).
 
     Raises:
         DemonstrationFormatError: missing, unreadable, truncated, foreign, newer or invalid.
@@ -555,6 +577,7 @@ def from_csv(
     joint_names: Sequence[str] | None = None,
     degrees: bool = False,
     description: str = "",
+    robot: str | None = None,
 ) -> Demonstrations:
     """Import joint-angle trajectories from CSV files: one file per trajectory, the original
     first.
@@ -564,10 +587,12 @@ def from_csv(
         dt: sampling period [s]; optional when the files have a ``time`` column (``t`` and
             ``time_s`` also work), which must then advance in equal steps of dt.
         task: task name written into the demonstrations.
-        joint_names: the planning joints; default the KHR-2HV's 10. The header names each of them
+        joint_names: the planning joints; default ``robot``'s. The header names each of them
             once, in any order; columns are reordered into this order.
         degrees: the angles are in degrees (default radians).
         description: free text kept in the metadata.
+        robot: the registered robot the angles are of (kept in the metadata); None: the
+            registry's default robot.
 
     Returns:
         Demonstrations (metadata records the imported files); save them with :func:`save`.
@@ -580,7 +605,7 @@ def from_csv(
         raise DemonstrationFormatError(None, "paths", "no CSV file given")
     if dt is not None and (not _finite_number(dt) or dt <= 0):
         raise DemonstrationFormatError(None, "dt", f"expected a period > 0 [s]; got {dt!r}")
-    names = tuple(joint_names) if joint_names is not None else _khr2hv_joints()
+    names = tuple(joint_names) if joint_names is not None else robot_joints(robot)
     trajs, period = [], dt
     for p in files:
         q, period_i = _read_csv(Path(p), dt, names, degrees)
@@ -594,4 +619,6 @@ def from_csv(
         "degrees": degrees,
         "made_by": "robots.demonstrations.from_csv",
     }
+    if robot is not None:
+        meta = {"robot": robot, **meta}
     return Demonstrations(task, names, float(period), trajs, meta)

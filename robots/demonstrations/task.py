@@ -100,13 +100,18 @@ class Task:
                 )
 
     @property
+    def robot(self) -> str:
+        """The registered robot the task is of (its demonstrations')."""
+        return self.demonstrations.robot
+
+    @property
     def start(self) -> np.ndarray:
-        """(10,) the original's first point."""
+        """(dim,) the original's first point."""
         return self.demonstrations.start
 
     @property
     def goal(self) -> np.ndarray:
-        """(10,) the original's last point."""
+        """(dim,) the original's last point."""
         return self.demonstrations.goal
 
     @property
@@ -160,10 +165,17 @@ TARGETS = {
 
 
 def as_task(task: Task | str | os.PathLike) -> Task:
-    """A `Task` from a Task, a shipped task's name, or a demonstration file's path."""
+    """A `Task` from a Task, a shipped task's name (any registered robot's), or a
+    demonstration file's path."""
     if isinstance(task, Task):
         return task
     s = os.fspath(task)
     if isinstance(s, str) and s in MOTIONS:
         return Task.shipped(s)
+    if isinstance(s, str) and "/" not in s and os.sep not in s and not s.endswith(".json"):
+        from ..registry import registry
+
+        found = registry().shipped_task(s)
+        if found is not None:
+            return Task.from_file(found[1])
     return Task.from_file(s)

@@ -4,7 +4,7 @@ A model is stored as ``<cache_dir>/<name>-<key[:16]>.safetensors`` where ``key``
 :func:`torchmanifold.training_key` of the training data and :class:`~torchmanifold.LSMLConfig`
 (it covers the data, every config field, the dtype, torchmanifold's source including
 ``compiled/``, the torch version, the CPU capability and the training thread policy). Its
-metadata holds the full key, the LSML config and a summary of the training.
+metadata holds the full key, the LSML config, the robot and a summary of the training.
 
 A cached file is used only when :func:`torchmanifold.load` accepts it (header, checksum and
 values verified: a bit flip or a truncation raises :class:`~torchmanifold.CheckpointError`) and
@@ -49,7 +49,7 @@ def cache_path(cache_dir: str | os.PathLike, name: str, key: str) -> Path:
     return Path(cache_dir) / f"{safe}-{key[:16]}.safetensors"
 
 
-def _check_cached(path: Path, key: str) -> tuple[torchmanifold.LSML, dict] | str:
+def _check_cached(path: Path, key: str, robot: str | None) -> tuple[torchmanifold.LSML, dict] | str:
     """The cached model and its training summary, or why the file cannot be used."""
     try:
         model = torchmanifold.load(path)
@@ -61,6 +61,8 @@ def _check_cached(path: Path, key: str) -> tuple[torchmanifold.LSML, dict] | str
         return "a checkpoint not written by this cache (foreign metadata)"
     if extra.get("training_key") != key:
         return "a checkpoint of another training key"
+    if robot is not None and extra.get("robot", robot) != robot:
+        return f"a checkpoint of the robot {extra.get('robot')!r}, not {robot!r}"
     training = extra.get("training")
     if not isinstance(training, dict):
         return "a checkpoint without its training summary"
@@ -72,6 +74,7 @@ def load_or_train(
     name: str,
     trajectories: list[torch.Tensor],
     lsml: LSMLConfig | None = None,
+    robot: str | None = None,
 ) -> tuple[torchmanifold.LSML, dict, Path]:
     """The model trained on ``trajectories`` with ``lsml``: from the cache, or trained and cached.
 
@@ -80,6 +83,8 @@ def load_or_train(
         name: the model's name in the file name (the task).
         trajectories: list of (T_i, D) float64 tensors, as given to :func:`fit_lsml`.
         lsml: the training settings (default ``LSMLConfig()``).
+        robot: the registered robot the trajectories are of, kept in the checkpoint's
+            metadata (``extra["robot"]``); a cached model of another robot is retrained.
 
     Returns:
         The model, a training summary (``heldout_error``, ``train_error``, ``n_pairs``,
@@ -91,7 +96,7 @@ def load_or_train(
     path = cache_path(cache_dir, name, key)
     reason = None
     if path.exists() or path.is_symlink():
-        got = _check_cached(path, key)
+        got = _check_cached(path, key, robot)
         if isinstance(got, tuple):
             model, training = got
             return model, dict(training, key=key, cached=True), path
@@ -103,6 +108,8 @@ def load_or_train(
         path.unlink()  # never write through a link planted in the cache
     extra = {"format": FORMAT, "task": name, "training_key": key, "training": training,
              "lsml": asdict(lsml)}  # fmt: skip
+    if robot is not None:
+        extra["robot"] = robot
     torchmanifold.save(model, path, extra=extra)  # atomic: temporary file, then rename
     training = dict(training, key=key, cached=False)
     if reason is not None:

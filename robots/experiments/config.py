@@ -39,9 +39,10 @@ class ExperimentConfig:
     """One reproduction run of Table 1.
 
     Attributes:
-        tasks: tasks to plan: shipped names ("step", "kick", "backstep", "walk") or
-            demonstration file paths; checked at construction (each must load; no duplicate
-            value or task name; at least one).
+        tasks: tasks to plan: shipped names (any registered robot's: "step", "kick",
+            "backstep", "walk"; "carry", "wipe") or demonstration file paths; checked at
+            construction (each must load; no duplicate value or task name; at least one).
+            Each task is planned on the robot its demonstrations name.
         trials: seeded trials per task and planner (10 in the paper).
         seed: trial i of both planners uses planner seed ``seed + i`` (an integer >= 0).
         max_iterations: iteration budget of every planning run.
@@ -62,8 +63,10 @@ class ExperimentConfig:
         out: results folder (written as one set, see :class:`robots.runner.ResultSet`).
         cache_dir: model cache folder; None = ``<out's parent>/models`` (outside the swapped
             results folder, shared by the experiments writing beside it).
-        lsml: training settings of every task's manifold.
-        rollout: the evaluator's settings.
+        lsml: training settings of every task's manifold; None: each task's robot's default
+            (:meth:`robots.registry.RobotDriver.lsml`).
+        rollout: the floating-base rollout evaluator's settings (a robot whose evaluator
+            takes other settings, such as the arm's, does not use them).
         execution: how every successful path is executed as one continuous motion (the table's
             "executes" and "physical end error" rows); None skips the execution.
     """
@@ -83,12 +86,15 @@ class ExperimentConfig:
     render: bool = True
     out: Path = Path("results/table1")
     cache_dir: Path | None = None
-    lsml: LSMLConfig = field(default_factory=LSMLConfig)
+    lsml: LSMLConfig | None = None
     rollout: RolloutConfig = field(default_factory=lambda: RolloutConfig(nthread=1))
     execution: ExecutionConfig | None = field(default_factory=ExecutionConfig)
 
     def __post_init__(self) -> None:
-        from ..demonstrations import MOTIONS, as_task
+        from ..demonstrations import as_task
+        from ..registry import registry
+
+        shipped = registry().shipped_tasks()
 
         if isinstance(self.tasks, str | os.PathLike):
             raise RobotError(f"tasks must be a sequence of names or paths; got {self.tasks!r}")
@@ -99,9 +105,9 @@ class ExperimentConfig:
         for t in tasks:
             if tasks.count(t) > 1:
                 raise RobotError(f"task {t!r} is given twice")
-            if t not in MOTIONS and "/" not in t and os.sep not in t and not os.path.exists(t):
+            if t not in shipped and "/" not in t and os.sep not in t and not os.path.exists(t):
                 raise RobotError(
-                    f"unknown task {t!r}: neither a shipped task ({', '.join(sorted(MOTIONS))}) "
+                    f"unknown task {t!r}: neither a shipped task ({', '.join(sorted(shipped))}) "
                     "nor a demonstration file"
                 )
             try:
@@ -146,8 +152,10 @@ class ExperimentConfig:
             len(tasks) * len(self.planners) * self.trials,
             f"{len(tasks)} tasks x {len(self.planners)} planners x {self.trials} trials",
         )
-        if not isinstance(self.lsml, LSMLConfig):
-            raise RobotError(f"lsml must be an LSMLConfig; got {type(self.lsml).__name__}")
+        if self.lsml is not None and not isinstance(self.lsml, LSMLConfig):
+            raise RobotError(
+                f"lsml must be an LSMLConfig or None; got {type(self.lsml).__name__}"
+            )
         if not isinstance(self.rollout, RolloutConfig):
             raise RobotError(f"rollout must be a RolloutConfig; got {type(self.rollout).__name__}")
         if self.execution is not None and not isinstance(self.execution, ExecutionConfig):

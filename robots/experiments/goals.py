@@ -64,7 +64,14 @@ from .goals_cli import (  # noqa: F401  (add_arguments, holdout_arg: the CLI's, 
     family_split,
     holdout_arg,
 )
-from .trial import PlannerSettings, TaskSetup, TrialWorker, execution_config, prepare_task
+from .trial import (
+    PlannerSettings,
+    TaskSetup,
+    TrialWorker,
+    execution_config,
+    prepare_task,
+    task_driver,
+)
 
 PLANNERS = ("cRRT", "mRRT")
 KINDS = ("interpolation", "extrapolation", "lateral")
@@ -597,13 +604,15 @@ def run(cfg: GoalsConfig, out, runner) -> dict:
     Returns:
         ``{"plan", "rows", "summary", "times", "out"}``.
     """
-    from ..khr2hv import load as load_robot
     from ..runner import run_jobs
-    from ..sim import RolloutConfig, RolloutEvaluator
 
     t0 = time.perf_counter()
-    robot = load_robot()
-    evaluator = RolloutEvaluator(robot, RolloutConfig(nthread=1))
+    drivers = {task_driver(t).name: task_driver(t) for t in cfg.tasks}
+    if len(drivers) != 1:
+        raise RobotError(f"the goals experiment runs one robot's tasks; got {sorted(drivers)}")
+    drv = drivers.popitem()[1]
+    robot = drv.load()
+    evaluator = drv.evaluator(robot, cfg.tasks[0], {"nthread": 1})
     try:
         plan = prepare(cfg, Path(out.work) / "models", robot, evaluator)
     finally:

@@ -45,13 +45,85 @@ def _paper(metric: str, task: str, planner: str) -> float | None:
     return None if v is None or k is None else v[k]
 
 
+QUANTITY_LABELS = {"_deg": "[deg]", "_mm": "[mm]", "_rad": "[rad]", "_m": "[m]"}
+"""Units of a violation quantity, from its name's suffix ("tilt_deg": degrees)."""
+
+
+def quantity_label(q: str) -> str:
+    """A violation quantity's name for a table row: "tilt_deg" -> "tilt [deg]"."""
+    for suffix, unit in QUANTITY_LABELS.items():
+        if q.endswith(suffix):
+            return f"{q[: -len(suffix)].replace('_', ' ')} {unit}"
+    return q.replace("_", " ")
+
+
+def violation_rows(
+    records: list[dict], tasks: tuple[str, ...], planners: tuple[str, ...], setups: dict | None
+) -> list[str]:
+    """The rows of the known-constraint violation (tasks whose robot measures one): per
+    quantity, the largest along any found path and the mean over paths of each path's mean,
+    the demonstrations' own in the row label; the largest relative to the demonstrations'
+    largest; and the same largest along the executed (measured) motions. Empty when no record
+    carries a violation."""
+    if not any("violation" in r for r in records):
+        return []
+    quantities = list(dict.fromkeys(
+        q for r in records if r.get("violation") for q in r["violation"]))  # fmt: skip
+    demo = {t: (setups or {}).get(t, {}).get("demo_violation") or {} for t in tasks}
+
+    def cells(fn) -> str:
+        out = []
+        for t in tasks:
+            for p in planners:
+                rs = [r for r in records if r["task"] == t and r["planner"] == p]
+                v = fn(t, rs)
+                out.append("n/a" if v is None else f"{v:.3g}")
+        return " | ".join(out)
+
+    def largest(q, key="violation"):
+        def fn(t, rs):
+            vs = [r[key][q]["max"] for r in rs if r.get(key) and q in r[key]]
+            return max(vs) if vs else None
+        return fn
+
+    def mean(q):
+        def fn(t, rs):
+            vs = [r["violation"][q]["mean"] for r in rs if r.get("violation") and q in r["violation"]]
+            return float(np.mean(vs)) if vs else None
+        return fn
+
+    def ratio(q):
+        def fn(t, rs):
+            m, d = largest(q)(t, rs), demo[t].get(q, {}).get("max")
+            return None if m is None or not d else m / d
+        return fn
+
+    lines = []
+    for q in quantities:
+        label = quantity_label(q)
+        ds = "; ".join(f"{t} {demo[t][q]['max']:.3g}" for t in tasks if q in demo[t])
+        dm = "; ".join(f"{t} {demo[t][q]['mean']:.3g}" for t in tasks if q in demo[t])
+        lines.append(f"| Largest {label} along paths (demonstrations: {ds or 'n/a'}) | "
+                     + cells(largest(q)) + " |")  # fmt: skip
+        lines.append(f"| Mean {label} along paths (demonstrations: {dm or 'n/a'}) | "
+                     + cells(mean(q)) + " |")  # fmt: skip
+        lines.append(f"| Largest {label} / the demonstrations' largest | " + cells(ratio(q)) + " |")
+        if any(r.get("exec_violation") for r in records):
+            lines.append(f"| Largest {label} along executed motions | "
+                         + cells(largest(q, "exec_violation")) + " |")  # fmt: skip
+    return lines
+
+
 EXEC_ROW = "Executes start to goal as one motion"
 ERROR_ROW = "Physical end error [mm] (median)"
 TIME_ROW = "Planning time [s]"
 
 
 def table_markdown(
-    records: list[dict], tasks: tuple[str, ...], planners: tuple[str, ...] = PLANNERS
+    records: list[dict],
+    tasks: tuple[str, ...],
+    planners: tuple[str, ...] = PLANNERS,
+    setups: dict | None = None,
 ) -> str:
     """The layout of seed Table 1, one column per task and planner (in ``planners``' order):
     our mean +- std over successful trials, the paper's value in brackets where the paper has
@@ -60,8 +132,9 @@ def table_markdown(
     Below the paper's rows: successful trials; how many trials' paths executed start to goal
     as one continuous motion (a trial without a path counts as not executed) and the median
     physical end error of the swing foot over every found path, whether or not its execution
-    passed [mm] (rows the paper does not have; shown when the records carry an execution); and
-    the mean planning time.
+    passed [mm] (rows the paper does not have; shown when the records carry an execution); the
+    known-constraint violation rows (:func:`violation_rows`; ``setups``: the results' setups as
+    JSON, for the demonstrations' own); and the mean planning time.
     """
     head = "| Task | " + " | ".join(f"{t} {p}" for t in tasks for p in planners) + " |"
     lines = [head, "|---|" + "---|" * (len(planners) * len(tasks))]
@@ -86,6 +159,7 @@ def table_markdown(
     if any("executable" in r for r in records):
         lines.append(f"| {EXEC_ROW} | " + " | ".join(execd) + " |")
         lines.append(f"| {ERROR_ROW} | " + " | ".join(err) + " |")
+    lines += violation_rows(records, tasks, planners, setups)
     wall = []
     for t in tasks:
         for p in planners:
@@ -162,18 +236,26 @@ def render_executions(
         path_for: file name -> path to write (e.g. :meth:`robots.runner.ResultSet.path`).
 
     Returns:
-        {task: filmstrip file name}.
+        {task: filmstrip file name}. Tasks of a fixed-base robot are not rendered (the renderer
+        and the physical execution record are the floating-base robots').
     """
-    from ..khr2hv import load
+    from ..registry import registry
     from ..render import Renderer, render_execution
     from ..sim import ExecutionConfig, RolloutEvaluator, execute
 
-    robot = load()
+    reg = registry()
+    floating = [t for t in tasks if not reg.driver(setups[t].get("robot")).fixed_base]
+    made: dict[str, str] = {}
+    if not floating:
+        return made
+    robots = {setups[t].get("robot") for t in floating}
+    if len(robots) > 1:
+        raise RuntimeError(f"rendering one floating-base robot at a time; got {sorted(robots)}")
+    robot = reg.driver(robots.pop()).load()
     renderer = Renderer(robot, width=240, height=240)
     ev = RolloutEvaluator(robot, cfg.rollout)
-    made = {}
     try:
-        for t in tasks:
+        for t in floating:
             rec = next(
                 (r for r in records if r["task"] == t and r["planner"] == "mRRT" and r["success"]),
                 None,
@@ -226,7 +308,7 @@ def write_set(results: dict, cfg: ExperimentConfig, rs, t0: float | None = None)
     tasks = tuple(results["setups"])
     rs.write_text("trials.csv", trials_csv(records))
     planners = cfg.planners
-    table = table_markdown(records, tasks, planners)
+    table = table_markdown(records, tasks, planners, results["setups"])
     rs.write_text("table1.md", table + "\n")
     rel = {p: relative_changes(records, tasks, planners[0], p) for p in planners[1:]}
     bar_chart(records, tasks, rs.path("bars.png"), planners)
@@ -342,8 +424,13 @@ def _report_text(results, cfg, table, rel, strips) -> str:
     (the baseline) against it."""
     records, planners = results["records"], cfg.planners
     base = planners[0]
+    from ..registry import registry
+
+    reg = registry()
+    drivers = [reg.driver(n) for n in dict.fromkeys(
+        s.get("robot") for s in results["setups"].values())]  # fmt: skip
     lines = [
-        f"# Table 1 reproduction: {' versus '.join(planners)} on the KHR-2HV",
+        f"# Table 1: {' versus '.join(planners)} on {' and '.join(d.description for d in drivers)}",
         "",
         f"{cfg.trials} seeded trials per task and planner; machine: {platform.processor() or platform.machine()}, "
         f"{results.get('runner', {}).get('workers', cfg.workers)} workers; total time {results['total_time_s'] / 60:.1f} min "
@@ -388,12 +475,12 @@ def _report_text(results, cfg, table, rel, strips) -> str:
             lines.append(
                 f"| {t} | {d['n_invalid']:+.1%} | {d['n_samples']:+.1%} | {d['path_length']:+.1%} | {d['tree_size']:+.1%} |"
             )
-    lines += ["", "## Setup per task", "", "| task | step dx [rad] | tolerance | LSML held-out error | cached model |",
-              "|---|---|---|---|---|"]  # fmt: skip
+    lines += ["", "## Setup per task", "", "| task | robot | query | step dx [rad] | tolerance | LSML held-out error | cached model |",
+              "|---|---|---|---|---|---|---|"]  # fmt: skip
     for t, s in results["setups"].items():
         tr = s["training"]
         lines.append(
-            f"| {t} | {s['step_size']:.4f} | {cfg.tolerance_steps * s['step_size']:.4f} | {tr['heldout_error']:.2e} | {tr['cached']} |"
+            f"| {t} | {s.get('robot')} | {s.get('query') or 'demonstrated ends'} | {s['step_size']:.4f} | {cfg.tolerance_steps * s['step_size']:.4f} | {tr['heldout_error']:.2e} | {tr['cached']} |"
         )
     reasons: dict = {}
     for r in records:
@@ -405,15 +492,10 @@ def _report_text(results, cfg, table, rel, strips) -> str:
         lines.append(
             f"- {p}: " + ", ".join(f"{k} {v}" for k, v in sorted(d.items(), key=lambda kv: -kv[1]))
         )
+    lines += ["", "## How this run differs from the paper", ""]
+    for d in drivers:
+        lines += [f"- {note}" for note in d.report_notes(cfg)]
     lines += [
-        "",
-        "## How this run differs from the paper",
-        "",
-        "- Simulator: MuJoCo with our own KHR-2HV model (primitive boxes, published masses), not Webots.",
-        "- Each expansion places the robot statically at q_near, commands q_new through the P servos "
-        f"for {cfg.rollout.motion_time} s and holds {cfg.rollout.settle_time} s; the thresholds are in "
-        "`RolloutConfig`.",
-        "- The demonstrations are our own keyframed motions (robots/demonstrations), not the paper's.",
         f"- cRRT's metric uses norm {cfg.crrt_norm} so that its step dx has the length of mRRT's geodesic step; "
         "sampling box: the demonstrations' bounding box widened by "
         f"{cfg.bound_margin:.0%} of its extent (at least {cfg.bound_floor} rad) per side, within the joint limits.",

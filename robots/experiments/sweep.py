@@ -843,8 +843,7 @@ def main(args: argparse.Namespace) -> int:
     except OutputDirError as e:
         return _error(str(e))
     with out:
-        from ..khr2hv import load as load_robot
-        from .trial import TrialWorker, prepare_task
+        from .trial import TrialWorker, prepare_task, task_driver
 
         cache = Path(args.cache) if args.cache is not None else out.work / "models"
         names = [t.name for t in tasks]
@@ -854,13 +853,18 @@ def main(args: argparse.Namespace) -> int:
             f"{spec.trials} trials -> {out.out}",
             file=sys.stderr,
         )
-        robot = load_robot()
+        robots: dict = {}  # each task's robot, loaded once
         demo_counts = sorted({split_point(p)[1] for p in spec.grid.points()}, key=str)
         setups = {}
         for ti, task in enumerate(tasks):
             for n in demo_counts:  # a model per task and n_demos, trained (or loaded) once
                 trajectories = None if n is None else range(n)
-                setups[ti, n] = prepare_task(task, cache, robot=robot, trajectories=trajectories)
+                drv = task_driver(task)
+                if drv.name not in robots:
+                    robots[drv.name] = drv.load()
+                setups[ti, n] = prepare_task(
+                    task, cache, robot=robots[drv.name], trajectories=trajectories
+                )
         jobs, info = build_jobs(spec, names, setups)
         cfg = runner_config(args, out.records_path)
         try:

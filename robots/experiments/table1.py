@@ -16,7 +16,7 @@ from torchmanifold import numerics
 from ..exceptions import RobotError
 from ..runner import Job, ResultSet, RunnerConfig, run_jobs
 from .config import ExperimentConfig
-from .trial import TaskSetup, TrialWorker, prepare_task
+from .trial import TaskSetup, TrialWorker, prepare_task, task_driver
 
 
 def job_id(task: str, planner: str, trial: int) -> str:
@@ -51,21 +51,30 @@ def make_jobs(cfg: ExperimentConfig, setups: dict[str, TaskSetup]) -> list[Job]:
     return jobs
 
 
-def prepare(cfg: ExperimentConfig, robot=None, progress: bool = False) -> dict[str, TaskSetup]:
-    """Each task's setup, keyed by task name (trains or loads the cached manifolds)."""
-    if robot is None:
-        from ..khr2hv import load as load_robot
+def prepare(
+    cfg: ExperimentConfig, robots: dict | None = None, progress: bool = False
+) -> dict[str, TaskSetup]:
+    """Each task's setup, keyed by task name (trains or loads the cached manifolds), on the
+    robot each task names.
 
-        robot = load_robot()
+    Args:
+        cfg: the experiment's settings.
+        robots: {robot name: loaded robot} to reuse (filled with the robots loaded here).
+        progress: print what is being prepared.
+    """
+    robots = {} if robots is None else robots
     setups = {}
     for t in cfg.tasks:
         if progress:
             print(f"preparing task {t} (training or loading its manifold)", flush=True)
+        drv = task_driver(t)
+        if drv.name not in robots:
+            robots[drv.name] = drv.load()
         s = prepare_task(
             t,
             cfg.models_dir,
             lsml=cfg.lsml,
-            robot=robot,
+            robot=robots[drv.name],
             bound_margin=cfg.bound_margin,
             bound_floor=cfg.bound_floor,
         )

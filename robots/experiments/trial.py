@@ -1,6 +1,9 @@
 """The trial core that Table 1, the goals experiment and sweeps share: a task's setup, one
 planning trial as a JSON record, and the runner worker that runs trials.
 
+Every robot fact comes from the task's robot (:mod:`robots.registry`): its model, ``dim``,
+evaluator, execution and task frame; nothing here names a robot.
+
 Nothing here keeps module state or changes process-wide settings: :func:`prepare_task` and
 :func:`run_trial` take everything they use as arguments. :class:`TrialWorker` (a
 :class:`robots.runner.Worker`) loads the robot, the evaluators and a model cache once per worker
@@ -17,7 +20,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
-import mujoco
 import numpy as np
 import torch
 
@@ -27,16 +29,9 @@ from torchmanifold import LSMLConfig
 from ..demonstrations import Task, as_task
 from ..demonstrations.data import DATA_DIR
 from ..exceptions import RobotError
+from ..registry import RobotDriver, registry
 from ..runner import Job, Worker
-from ..sim import (
-    EndSupport,
-    ExecutionConfig,
-    RolloutConfig,
-    RolloutEvaluator,
-    execute,
-    relative_swing,
-)
-from ..sim.support import BySide
+from ..sim import EndSupport, ExecutionConfig, RolloutConfig, swing_position
 from ..task_goals import MRRT_MANIFOLD_TOLERANCE
 from . import backends
 from .cache import load_or_train
@@ -133,8 +128,16 @@ class TaskSetup:
         upper: (dim,) upper corner of the sampling box [rad].
         end_support: the support phase the task ends in, or None where unknown.
         training: summary of the LSML training (see :func:`robots.experiments.cache`).
-        stance: the stance foot ("l"/"r") of the task-space error.
+        stance: the stance foot ("l"/"r") of the task-space error; None for a fixed-base
+            robot.
         trajectories: indices of the demonstrations trained on, or None (all).
+        robot: the registered robot of the task (:mod:`robots.registry`); None (a setup
+            written before robots were named) reads as the registry's default robot.
+        query: the label of the demonstrations' planning query the start and goal are, or
+            None (the first trajectory's ends).
+        demo_violation: the task's known-constraint violation over every demonstrated sample
+            ({quantity: {"max", "mean"}}, the reference its paths are compared with), or None
+            for a task without a known constraint.
     """
 
     task: str
@@ -147,10 +150,15 @@ class TaskSetup:
     upper: tuple[float, ...]
     end_support: str | None = None
     training: dict = field(default_factory=dict)
-    stance: str = "r"
+    stance: str | None = "r"
     trajectories: tuple[int, ...] | None = None
+    robot: str | None = None
+    query: str | None = None
+    demo_violation: dict | None = None
 
     def __post_init__(self) -> None:
+        if self.robot is None:
+            object.__setattr__(self, "robot", registry().default)
         for name in ("start", "goal", "lower", "upper"):
             object.__setattr__(self, name, _vec(getattr(self, name)))
         dims = {len(getattr(self, n)) for n in ("start", "goal", "lower", "upper")}
@@ -190,10 +198,28 @@ def _source(task: Task | str | os.PathLike) -> str | None:
     if isinstance(task, Task):
         return None
     s = os.fspath(task)
-    shipped = DATA_DIR / f"{s}.json"
-    if "/" not in s and os.sep not in s and not s.endswith(".json") and shipped.is_file():
-        return str(shipped)
+    if "/" not in s and os.sep not in s and not s.endswith(".json"):
+        shipped = DATA_DIR / f"{s}.json"
+        if shipped.is_file():
+            return str(shipped)
+        found = registry().shipped_task(s)
+        if found is not None:
+            return str(found[1])
     return os.path.abspath(s)
+
+
+def task_driver(task: Task | str | os.PathLike) -> RobotDriver:
+    """The registry driver of the robot a task (a `Task`, a shipped name, a file) names."""
+    return registry().driver(as_task(task).robot)
+
+
+def _check_robot(robot, drv: RobotDriver, task: str) -> None:
+    joints = tuple(getattr(robot, "planning_joints", ()))
+    if joints != tuple(drv.planning_joints):
+        raise RobotError(
+            f"task {task!r} is of the robot {drv.name!r} (planning joints "
+            f"{list(drv.planning_joints)}); the robot given plans {list(joints)}"
+        )
 
 
 def prepare_task(
@@ -205,22 +231,31 @@ def prepare_task(
     bound_margin: float = 0.5,
     bound_floor: float = 0.1,
     trajectories: Sequence[int] | None = None,
+    query: int | None = None,
 ) -> TaskSetup:
     """Train the task's manifold (or load the cached one) and derive what its trials share.
 
     The sampling box is the training trajectories' bounding box widened on each side by
-    ``bound_margin`` times its extent (at least ``bound_floor``), clipped to the joint limits.
+    ``bound_margin`` times its extent (at least ``bound_floor``), clipped to the joint limits
+    (and widened to hold a query's start and goal).
+
+    The planning problem: where the demonstrations' metadata lists planning ``queries``
+    (start/goal configurations between the demonstrated ones, as the arm's files do), query
+    ``query`` (default the first); else the first training trajectory's ends.
 
     Args:
         task: a `Task`, a shipped task's name ("step") or a demonstration file's path.
         cache_dir: the model cache folder (see :mod:`robots.experiments.cache`).
-        lsml: training settings (default ``LSMLConfig()``).
-        robot: the humanoid (default ``robots.khr2hv.load()``), for the joint limits.
+        lsml: training settings (default: the task's robot's, ``RobotDriver.lsml``).
+        robot: the task's robot, loaded (default: its driver loads it), for the joint limits;
+            it must plan the joints the task's demonstrations have.
         bound_margin: widening of the box per side, a fraction of its extent (finite, >= 0).
         bound_floor: least widening per side [rad] (finite, >= 0).
         trajectories: indices of the demonstrations to train on (a sweep's first n, a goals
             experiment's family without its held-out members); None = all. The first one gives
             the start and the default goal.
+        query: index into the demonstrations' ``metadata["queries"]``; None = the first (for
+            files that list queries).
 
     Raises:
         RobotError: a bad task, index or bound setting, or a demonstrated sample outside the
@@ -242,31 +277,52 @@ def prepare_task(
                 f"task {t.name!r}: trajectories must be distinct indices in [0, {n}); "
                 f"got {list(trajectories)!r}"
             )
+    drv = registry().driver(t.robot)
     if robot is None:
-        from ..khr2hv import load as load_robot
-
-        robot = load_robot()
+        robot = drv.load()
+    _check_robot(robot, drv, t.name)
+    queries = demos.metadata.get("queries")
+    if query is not None and not queries:
+        raise RobotError(f"task {t.name!r}: its demonstrations list no planning queries")
+    if queries:
+        qi = 0 if query is None else query
+        if isinstance(qi, bool) or not isinstance(qi, int) or not 0 <= qi < len(queries):
+            raise RobotError(
+                f"task {t.name!r}: query must be an index in [0, {len(queries)}); got {query!r}"
+            )
     arrays = [np.asarray(demos.trajectories[i], dtype=np.float64) for i in sel]
     labels = demos.trajectory_labels()
     for i, a in zip(sel, arrays, strict=True):  # no training on what the robot cannot reach
         robot.check(a, name=f"task {t.name!r}, {labels[i]} trajectory: sample")
     trajs = [torch.tensor(a) for a in arrays]
-    model, training, path = load_or_train(cache_dir, t.name, trajs, lsml)
+    lsml = drv.lsml(t.name) if lsml is None else lsml
+    model, training, path = load_or_train(cache_dir, t.name, trajs, lsml, robot=drv.name)
     dx = neighbour_step_size(model, trajs)
     lower, upper = sampling_box(arrays, robot, bound_margin, bound_floor)
+    start, goal, label = arrays[0][0], arrays[0][-1], None
+    if queries:
+        qu = queries[qi]
+        start = robot.check(np.asarray(qu["start"], dtype=np.float64), f"query {qi} start")
+        goal = robot.check(np.asarray(qu["goal"], dtype=np.float64), f"query {qi} goal")
+        lower = np.minimum(lower, np.minimum(start, goal))
+        upper = np.maximum(upper, np.maximum(start, goal))
+        label = str(qu.get("label", qi))
     return TaskSetup(
         task=t.name,
         source=_source(task),
         checkpoint=str(path),
         step_size=float(dx),
-        start=arrays[0][0],
-        goal=arrays[0][-1],
+        start=start,
+        goal=goal,
         lower=lower,
         upper=upper,
         end_support=t.end_support,
         training=training,
-        stance=task_stance(t),
+        stance=None if drv.fixed_base else task_stance(t),
         trajectories=None if trajectories is None else tuple(sel),
+        robot=drv.name,
+        query=label,
+        demo_violation=drv.demonstrations_measure(robot, t.name, arrays),
     )
 
 
@@ -292,21 +348,6 @@ def sampling_box(trajectories, robot, margin: float, floor: float):
 def task_stance(task) -> str:
     """The stance foot of a :class:`Task`: its target's, else the right foot."""
     return task.target.stance_foot if task.target is not None else "r"
-
-
-def swing_position(robot, q, stance: str = "r") -> np.ndarray:
-    """(3,) the swing sole's centre in the stance frame for a configuration placed statically on
-    the stance foot [m] (the frame of :func:`robots.sim.relative_swing`)."""
-    placed = robot.place_on_foot(np.asarray(q, dtype=float), stance)
-    d = mujoco.MjData(robot.model)
-    d.qpos[:] = placed.qpos
-    mujoco.mj_kinematics(robot.model, d)
-    feet = BySide()
-    for side, sid in robot.sites.items():
-        tf = np.eye(4)
-        tf[:3, :3], tf[:3, 3] = d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid]
-        feet[side] = tf
-    return relative_swing(feet, stance)[0]
 
 
 def smoothness(path: np.ndarray) -> float:
@@ -378,17 +419,20 @@ def run_trial(
         planner: a name in the planner registry (``robots.experiments.PLANNERS``).
         seed: the planner's seed, in [0, 2**63).
         settings: planner settings (default: Table 1's).
-        robot: the humanoid.
-        evaluator: the rollout evaluator judging every expansion.
+        robot: the task's robot, loaded (``setup.robot``'s driver loads it).
+        evaluator: the evaluator judging every expansion (the driver's
+            :meth:`~robots.registry.RobotDriver.evaluator` for the task).
         models: a cache {checkpoint path: model} to reuse loaded manifolds across calls.
         goal: (dim,) goal configuration instead of ``setup.goal`` (the goals experiment).
         execution: if given, a successful path is also executed as one continuous motion
             (:func:`robots.sim.execute`, judged by ``evaluator``'s thresholds).
-        target: (3,) swing-sole target in the stance frame [m] for the execution's
-            task-space error; default: where the goal configuration puts the swing sole.
+        target: (3,) target of the robot's task frame [m] (the humanoid's swing sole in the
+            stance frame, the arm's tool site) for the execution's task-space error; default:
+            where the goal configuration puts it.
 
     Returns:
-        A JSON-serialisable dict: ``task``, ``planner``, ``seed``, ``settings``, ``goal``,
+        A JSON-serialisable dict: ``task``, ``robot``, ``planner``, ``seed``, ``settings``,
+        ``goal``,
         ``status``, ``stop_reason`` (:attr:`planners.PlanResult.stop_reason`), ``success``,
         ``end`` (how the path ends: :attr:`planners.PlanResult.end`), ``n_connection_failures``,
         the paper's metrics (``path_length``, ``n_samples``, ``tree_size``, ``n_invalid``,
@@ -398,12 +442,16 @@ def run_trial(
         ``exec_reason``, ``exec_failed_segment``, ``task_error_mm``, ``end_support`` (the
         physical support phase at the end) and ``execution_time_s``. A path that was not found
         is not executed: ``executable`` False, ``exec_reason`` "no path", the rest None.
+        For a task with a known constraint (the robot's driver measures one) also
+        ``violation`` ({quantity: {"max", "mean"}} along the path; None without a path), and
+        the driver's execution fields (the arm: ``tracking_error_rad``, ``exec_violation``).
 
     Raises:
         RobotError: an unknown planner, a bad seed or goal.
     """
     settings = settings or PlannerSettings()
     backend = backends.get(planner)  # a typo fails before any work
+    drv = registry().driver(setup.robot)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
         raise RobotError(f"seed must be an integer in [0, 2**63); got {seed!r}")
     goal_q = np.asarray(setup.goal if goal is None else goal, dtype=np.float64)
@@ -422,6 +470,7 @@ def run_trial(
     m = result.metrics
     rec = {
         "task": setup.task,
+        "robot": setup.robot,
         "planner": planner,
         "seed": seed,
         "settings": settings.to_json(),
@@ -445,38 +494,28 @@ def run_trial(
         "invalid_reasons": dict(sorted(result.invalid_reasons.items())),
         "path": result.path.tolist(),
     }
+    path = result.path.numpy() if result.success else np.asarray([setup.start])
+    measured = drv.measure(robot, setup.task, path)  # None: no known constraint
+    if measured is not None:
+        rec["violation"] = measured if result.success else None
     if execution is not None:
-        rec.update(_execute(setup, result, robot, evaluator, execution, goal_q, target))
+        rec.update(_execute(setup, result, robot, evaluator, execution, goal_q, target, drv))
     return json.loads(json.dumps(rec))  # plain JSON types (no numpy scalars)
 
 
-def _execute(setup, result, robot, evaluator, execution, goal_q, target) -> dict:
+def _execute(setup, result, robot, evaluator, execution, goal_q, target, drv) -> dict:
     if not result.success:
         return {"executable": False, "exec_reason": "no path", "exec_failed_segment": None,
                 "task_error_mm": None, "end_support": None, "execution_time_s": 0.0}  # fmt: skip
     t0 = time.perf_counter()
     if target is None:
-        target = swing_position(robot, goal_q, setup.stance)
+        target = drv.task_point(robot, goal_q, setup.stance)
     target = np.asarray(target, dtype=np.float64)
     if target.shape != (3,) or not np.isfinite(target).all():
         raise RobotError(f"target must be a finite (3,) position [m]; got {target!r}")
-    res = execute(
-        robot,
-        result.path.numpy(),
-        execution,
-        evaluator,
-        target=target,
-        stance=setup.stance,
-        end_support=setup.end_support,
-    )
-    return {
-        "executable": bool(res.valid),
-        "exec_reason": res.reason,
-        "exec_failed_segment": res.failed_segment,
-        "task_error_mm": None if res.task_error is None else 1e3 * res.task_error,
-        "end_support": str(res.end_support),
-        "execution_time_s": time.perf_counter() - t0,
-    }
+    out = drv.execute(robot, evaluator, result.path.numpy(), execution, task=setup.task,
+                      stance=setup.stance, end_support=setup.end_support, target=target)  # fmt: skip
+    return {**out, "execution_time_s": time.perf_counter() - t0}
 
 
 def _config_key(d: Mapping | None) -> str:
@@ -509,8 +548,10 @@ class TrialWorker(Worker):
     """Runs trial jobs for :func:`robots.runner.run_jobs`.
 
     ``setup(context)``: context is None or a dict with an optional ``"rollout"`` (the
-    :class:`RolloutConfig` fields as a dict, default ``RolloutConfig(nthread=1)``). It loads the
-    robot and sets torch to 1 thread.
+    floating-base rollout's :class:`RolloutConfig` fields as a dict, default
+    ``RolloutConfig(nthread=1)``; a robot whose evaluator takes other settings ignores it, see
+    its driver). It sets torch to 1 thread; each job's robot (its setup's) is loaded on first
+    use, once per worker.
 
     ``run(job)``: ``job.params`` = ``{"setup": TaskSetup.to_json(), "planner": str,
     "seed": int, "settings": dict (PlannerSettings fields; missing = defaults)}`` and
@@ -518,36 +559,44 @@ class TrialWorker(Worker):
     (ExecutionConfig fields as a dict; null or missing = no execution; ``{}`` = defaults),
     ``"rollout"`` (overrides the context's for this job) and ``"labels"`` (a dict copied
     into the record first, e.g. ``{"trial": 3}``). Returns :func:`run_trial`'s record.
-    One evaluator is built per distinct rollout config, one model per checkpoint.
+    One evaluator is built per robot, task and distinct rollout config, one model per
+    checkpoint.
     """
 
     def setup(self, context: Any) -> None:
-        from ..khr2hv import load as load_robot
-
         torch.set_num_threads(1)
         ctx = dict(context or {})
-        self.robot = load_robot()
+        self.registry = registry()
+        self.robots: dict[str, Any] = {}
         self.default_rollout = ctx.get("rollout")
-        self.evaluators: dict[str, RolloutEvaluator] = {}
+        self.evaluators: dict[tuple[str, str, str], Any] = {}
         self.models: dict = {}
 
-    def evaluator(self, rollout: Mapping | None) -> RolloutEvaluator:
-        key = _config_key(rollout)
+    def robot(self, name: str):
+        """The robot ``name``, loaded once per worker."""
+        if name not in self.robots:
+            self.robots[name] = self.registry.driver(name).load()
+        return self.robots[name]
+
+    def evaluator(self, robot: str, task: str, rollout: Mapping | None):
+        key = (robot, task, _config_key(rollout))
         if key not in self.evaluators:
-            self.evaluators[key] = RolloutEvaluator(self.robot, rollout_config(rollout))
+            drv = self.registry.driver(robot)
+            self.evaluators[key] = drv.evaluator(self.robot(robot), task, rollout)
         return self.evaluators[key]
 
     def run(self, job: Job) -> dict[str, Any]:
         p = job.params
         rollout = self.default_rollout if p.get("rollout") is None else p["rollout"]
         execution = p.get("execution")
+        setup = TaskSetup.from_json(p["setup"])
         rec = run_trial(
-            TaskSetup.from_json(p["setup"]),
+            setup,
             p["planner"],
             int(p["seed"]),
             PlannerSettings.from_json(p.get("settings")),
-            robot=self.robot,
-            evaluator=self.evaluator(rollout),
+            robot=self.robot(setup.robot),
+            evaluator=self.evaluator(setup.robot, setup.task, rollout),
             models=self.models,
             goal=p.get("goal"),
             execution=None if execution is None else execution_config(execution),
@@ -562,6 +611,7 @@ class TrialWorker(Worker):
                 close()
         self.evaluators.clear()
         self.models.clear()
+        self.robots.clear()
 
 
 __all__ = [
@@ -570,6 +620,7 @@ __all__ = [
     "prepare_task",
     "run_trial",
     "task_goal",
+    "task_driver",
     "swing_position",
     "smoothness",
     "TrialWorker",

@@ -1,33 +1,20 @@
 """The KHR-2HV humanoid: assets (``robots/assets/khr2hv``), joint map, planning joints,
-standing pose and servo constants. Its task keyframes live in ``robots.demonstrations.tasks``
-for now."""
+standing pose and servo constants, and its robot-registry driver. Its task keyframes live in
+``robots.demonstrations.tasks`` for now.
 
-from .robot import (
-    ASSETS,
-    JOINTS,
-    MAX_SPEED,
-    MODEL_XML,
-    P_GAIN,
-    PLANNING_JOINTS,
-    SCENE_XML,
-    Humanoid,
-    PlacementResult,
-    leg_pose,
-    load,
-    spec,
-)
+Names load on first use (PEP 562): the registry reads :mod:`.driver` without MuJoCo."""
 
-__all__ = [
-    "ASSETS",
-    "MODEL_XML",
-    "SCENE_XML",
-    "MAX_SPEED",
-    "P_GAIN",
-    "JOINTS",
-    "PLANNING_JOINTS",
-    "spec",
-    "leg_pose",
-    "Humanoid",
-    "PlacementResult",
-    "load",
-]
+from torchmanifold._lazy import lazy_namespace
+
+_NAMES = {
+    **{n: "robot" for n in ("ASSETS", "MODEL_XML", "SCENE_XML", "MAX_SPEED", "P_GAIN", "spec",
+                            "leg_pose", "Humanoid", "PlacementResult", "load")},
+    "JOINTS": "joints",
+    "PLANNING_JOINTS": "joints",
+    "DRIVER": "driver",
+    "KHR2HVDriver": "driver",
+}  # fmt: skip
+
+__all__ = list(_NAMES)
+
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _NAMES, ("robot", "joints", "driver"))

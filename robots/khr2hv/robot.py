@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ..sim import FootSpec, PlacementResult, Robot, RobotSpec
 from ..sim.support import Support
+from .joints import JOINTS, PLANNING_JOINTS
 
 ASSETS = Path(__file__).resolve().parents[1] / "assets" / "khr2hv"
 """The KHR-2HV asset folder (menagerie layout: khr2hv.xml, scene.xml, README.md, LICENSE and
@@ -20,14 +21,6 @@ SCENE_XML = ASSETS / "scene.xml"
 MAX_SPEED = 7.48  # [rad/s], 60 deg / 0.14 s, the KRS-788HV rating of the Webots model
 P_GAIN = 10.0  # [1/s], Webots' default controlP; kp / kv of the MJCF's position actuators
 
-# the joint map: actuated joints in qpos (= actuator) order
-JOINTS = (
-    "l_hip_roll", "l_hip_pitch", "l_knee", "l_ankle_pitch", "l_ankle_roll",
-    "r_hip_roll", "r_hip_pitch", "r_knee", "r_ankle_pitch", "r_ankle_roll",
-    "l_shoulder_pitch", "l_shoulder_roll", "l_elbow",
-    "r_shoulder_pitch", "r_shoulder_roll", "r_elbow", "head_yaw",
-)  # fmt: skip
-PLANNING_JOINTS = JOINTS[:10]  # the legs
 
 
 def spec(scene: Path | str = SCENE_XML) -> RobotSpec:

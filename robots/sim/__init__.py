@@ -13,6 +13,7 @@ from .execution import (
     execute_trajectory,
     load_trajectory,
     relative_swing,
+    swing_position,
     save_trajectory,
     time_path,
 )
@@ -33,6 +34,7 @@ __all__ = [
     "save_trajectory",
     "load_trajectory",
     "relative_swing",
+    "swing_position",
     "Robot",
     "RobotSpec",
     "FootSpec",

@@ -472,6 +472,21 @@ def relative_swing(feet: dict, stance=Support.RIGHT) -> tuple[np.ndarray, float]
     return pos, float(math.atan2(math.sin(yaw), math.cos(yaw)))
 
 
+def swing_position(robot: Robot, q, stance=Support.RIGHT) -> np.ndarray:
+    """(3,) the swing sole's centre in the stance frame for a configuration (dim,) [rad]
+    placed statically on the stance foot [m] (the frame of :func:`relative_swing`)."""
+    placed = robot.place_on_foot(np.asarray(q, dtype=float), stance)
+    d = mujoco.MjData(robot.model)
+    d.qpos[:] = placed.qpos
+    mujoco.mj_kinematics(robot.model, d)
+    feet = BySide()
+    for side, sid in robot.sites.items():
+        tf = np.eye(4)
+        tf[:3, :3], tf[:3, 3] = d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid]
+        feet[side] = tf
+    return relative_swing(feet, stance)[0]
+
+
 def fastest_target_step(robot, trajectory: TimedTrajectory) -> tuple[float, int, str, float]:
     """The largest servo-target change between two control steps, against what the servos'
     velocity clamp lets a target move (``max_speed * dt``; the first step may also lead by the
@@ -596,6 +611,7 @@ __all__ = [
     "execute",
     "execute_trajectory",
     "relative_swing",
+    "swing_position",
     "save_trajectory",
     "load_trajectory",
     "fastest_target_step",

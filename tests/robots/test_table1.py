@@ -153,6 +153,8 @@ def test_one_trial_reproduces_trial_0_of_the_readme_run(tmp_path):
         )
     assert res["model_sha256"] == want["model_sha256"]
     got = strip_timings(res["records"])
+    # the records name their robot since the robot registry; the pinned run predates that field
+    assert [r.pop("robot") for r in got] == ["khr2hv"] * len(got)
     diff = [
         f"{g['task']} {g['planner']}" for g, w in zip(got, want["records"], strict=True) if g != w
     ]

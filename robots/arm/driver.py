@@ -1,0 +1,130 @@
+"""The arm's entry in the robot registry (:class:`robots.registry.RobotDriver`): a fixed-base
+7-DoF arm whose task frame is the tool site, judged by MuJoCo collision detection along each
+edge, executed through its position servos, its tasks measured against their known
+constraint.
+
+Importing this module loads neither NumPy nor MuJoCo."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..exceptions import RobotError
+from .joints import JOINTS
+
+_DATA = Path(__file__).resolve().parents[1] / "data" / "arm"
+
+
+@dataclass(frozen=True)
+class ArmDriver:
+    """The arm's driver. Attributes as in :class:`robots.registry.RobotDriver`."""
+
+    name: str = "arm"
+    description: str = "a Panda-like 7-DoF arm on a table with a box obstacle (MuJoCo)"
+    planning_joints: tuple[str, ...] = JOINTS
+    fixed_base: bool = True
+    task_frame: str = "the tool site's position in the world frame [m]"
+    tasks: tuple[str, ...] = ("carry", "wipe")
+    demonstrations_dir: Path = field(default=_DATA)
+
+    def load(self):
+        from .robot import load
+
+        return load()
+
+    def lsml(self, task: str):
+        from .experiment import LSML
+
+        return LSML
+
+    def evaluator(self, robot, task: str, rollout: Mapping | None):
+        """The task's :class:`~robots.arm.ArmEvaluator` (its allowed contacts, the default
+        resolution). ``rollout`` (a floating-base rollout's settings) does not apply to the
+        arm's kinematic evaluator and is not used."""
+        from .demonstrations import evaluator_for
+        from .tasks import task as arm_task
+
+        return evaluator_for(robot, arm_task(task))
+
+    def task_point(self, robot, q, stance: str | None):
+        return robot.tool_pose(robot.check(q))[0]
+
+    def solve_target(self, robot, task: str, target, near):
+        """Tool IK at the task's tool orientation, from the configuration in ``near`` whose
+        tool is nearest the target (the redundancy resolved toward the home pose)."""
+        import numpy as np
+
+        from .ik import ToolIK
+        from .tasks import tool_rotation
+
+        tgt = np.asarray(target, dtype=float)
+        if tgt.shape != (3,) or not np.isfinite(tgt).all():
+            raise RobotError(f"target must be a finite (3,) position [m]; got {target!r}")
+        near = np.asarray(near, dtype=float).reshape(-1, robot.dim)
+        pos = robot.tool_pose(near)[0]
+        q0 = near[int(np.argmin(np.linalg.norm(pos - tgt, axis=1)))]
+        return ToolIK(robot).solve(tgt, tool_rotation(robot), q0)
+
+    def execute(self, robot, evaluator, path, execution, *, task, stance, end_support,
+                target) -> dict:  # fmt: skip
+        """:func:`robots.arm.execution.execute`; also ``tracking_error_rad`` and
+        ``exec_violation`` (the constraint along the executed configurations)."""
+        from .execution import execute
+        from .tasks import task as arm_task
+
+        res = execute(robot, path, execution, evaluator, arm_task(task), target)
+        return {
+            "executable": bool(res.valid),
+            "exec_reason": res.reason,
+            "exec_failed_segment": res.failed_segment,
+            "task_error_mm": None if res.task_error is None else 1e3 * res.task_error,
+            "end_support": None,
+            "tracking_error_rad": res.tracking_error,
+            "exec_violation": res.violation,
+        }
+
+    def measure(self, robot, task: str, path) -> dict | None:
+        """The task's true constraint along a path's straight edges at the evaluator's
+        resolution ({quantity: {"max", "mean"}})."""
+        import numpy as np
+
+        from .evaluation import ArmEvaluatorConfig
+        from .tasks import task as arm_task
+        from .tasks import violation
+
+        res = ArmEvaluatorConfig.resolution
+        return violation(robot, arm_task(task), np.asarray(path), res).summary()
+
+    def demonstrations_measure(self, robot, task: str, trajectories) -> dict | None:
+        """The same measure over every demonstration sample (as recorded: measured through
+        the servos)."""
+        import numpy as np
+
+        from .tasks import task as arm_task
+        from .tasks import violation
+
+        allq = np.concatenate([np.asarray(t, dtype=float) for t in trajectories])
+        return violation(robot, arm_task(task), allq, np.inf).summary()
+
+    def report_notes(self, cfg) -> list[str]:
+        """What the arm's rows measure (the paper has no arm)."""
+        from .evaluation import ArmEvaluatorConfig
+
+        res = ArmEvaluatorConfig.resolution
+        return [
+            "The arm (robots/arm) is not in the paper: each edge is checked for collisions with "
+            f"the table, the obstacle and itself by MuJoCo at most {res} rad apart per joint, "
+            "and for the joint limits.",
+            "The arm's tasks have a known constraint that no planner sees: the violation rows "
+            f"measure it along each found path's straight edges ({res} rad apart), the "
+            "demonstrations' own over their recorded samples (measured through the servos), "
+            "and along the executed motions (the servos' measured joints).",
+        ]
+
+
+DRIVER = ArmDriver()
+"""The registry's entry (``robots/data/robots.toml``)."""
+
+__all__ = ["ArmDriver", "DRIVER"]
