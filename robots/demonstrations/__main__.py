@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..khr2hv import load
+from ..registry import driver
 from ..sim import RolloutEvaluator
 from .data import DATA_DIR, DemonstrationFormatError, Demonstrations, read, save
 from .families import FAMILIES, generate_family
@@ -101,7 +101,7 @@ def regenerate(
 
     if not check:
         check_targets(out, only, families)
-    robot = load()
+    robot = driver().load()  # the registry's default robot: the keyframed motions'
     failed = False
     out = Path(out)
     if not families:

@@ -49,7 +49,6 @@ field (e.g. ``trajectories[1].samples[37]``).
 from __future__ import annotations
 
 import csv
-import functools
 import json
 import math
 import os

@@ -6,8 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..khr2hv import Humanoid
-from ..sim import Kinematics
+from ..sim import Kinematics, Robot
 from .data import Demonstrations
 
 
@@ -35,7 +34,7 @@ class Diagnostics:
 
 
 def diagnose(
-    robot: Humanoid, traj: np.ndarray, dt: float, stance: str = "r", kin: Kinematics | None = None
+    robot: Robot, traj: np.ndarray, dt: float, stance: str = "r", kin: Kinematics | None = None
 ) -> Diagnostics:
     """Feet, CoM and support of a (T, 10) trajectory, the robot placed on ``stance`` throughout
     (the right foot stays down in all three left-leg tasks)."""
@@ -53,7 +52,7 @@ def diagnose(
     )
 
 
-def plot_demonstrations(robot: Humanoid, demos: Demonstrations, path=None):
+def plot_demonstrations(robot: Robot, demos: Demonstrations, path=None):
     """Joint trajectories, foot paths, CoM against the support polygon and the stability
     margin of every trajectory of a task, in one figure.
 

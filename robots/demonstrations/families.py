@@ -26,8 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..exceptions import RobotError
-from ..khr2hv import Humanoid
-from ..sim import RolloutEvaluator
+from ..sim import Robot, RolloutEvaluator
 from .data import Demonstrations, keyframe_to_json
 from .diagnostics import diagnose
 from .record import check, play
@@ -128,7 +127,7 @@ FAMILIES = {
 }
 
 
-def try_value(robot: Humanoid, spec: FamilySpec, value: float, evaluator: RolloutEvaluator):
+def try_value(robot: Robot, spec: FamilySpec, value: float, evaluator: RolloutEvaluator):
     """Play one value; return (trajectory or None, why it failed or "ok")."""
     motion = spec.motion(value)
     try:
@@ -145,21 +144,21 @@ def try_value(robot: Humanoid, spec: FamilySpec, value: float, evaluator: Rollou
 
 
 def scan(
-    robot: Humanoid, task: str, values, evaluator: RolloutEvaluator | None = None
+    robot: Robot, task: str, values, evaluator: RolloutEvaluator | None = None
 ) -> dict[float, str]:
     """The evaluator's verdict ("ok" or why not) on each value of a task's parameter."""
     ev = evaluator or RolloutEvaluator(robot)
     return {float(v): try_value(robot, FAMILIES[task], float(v), ev)[1] for v in values}
 
 
-def forward_displacement(robot: Humanoid, traj: np.ndarray, dt: float) -> float:
+def forward_displacement(robot: Robot, traj: np.ndarray, dt: float) -> float:
     """Forward move of the left sole from the first to the last sample, on the right foot [m]."""
     dg = diagnose(robot, traj, dt)
     return float(dg.left_sole[-1, 0] - dg.left_sole[0, 0])
 
 
 def generate_family(
-    robot: Humanoid,
+    robot: Robot,
     task: str,
     values: tuple[float, ...] | None = None,
     evaluator: RolloutEvaluator | None = None,

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..exceptions import RobotError
-from ..khr2hv import Humanoid
-from ..sim import RolloutEvaluator
+from ..sim import Robot, RolloutEvaluator
 from .data import Demonstrations, keyframe_to_json
 from .record import check, perturb, play
 from .tasks import MOTIONS, MotionSpec
@@ -17,7 +16,7 @@ MAX_TRIES = 50
 
 
 def generate(
-    robot: Humanoid,
+    robot: Robot,
     task: MotionSpec,
     seed: int = 0,
     sigma: float = SIGMA,
@@ -90,7 +89,7 @@ def generate(
 
 
 def generate_all(
-    robot: Humanoid, seed: int = 0, names: list[str] | None = None
+    robot: Robot, seed: int = 0, names: list[str] | None = None
 ) -> dict[str, Demonstrations]:
     """Demonstrations of every shipped motion (`MOTIONS`, or ``names``), seeded with ``seed``."""
     ev = RolloutEvaluator(robot)

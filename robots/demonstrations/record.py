@@ -7,13 +7,12 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from ..khr2hv import Humanoid
-from ..sim import LegIK, RolloutEvaluator
+from ..sim import LegIK, Robot, RolloutEvaluator
 from .tasks import Keyframe, MotionSpec, sole_offsets
 
 
 def play(
-    robot: Humanoid, task: MotionSpec, keyframes: tuple[Keyframe, ...] | None = None
+    robot: Robot, task: MotionSpec, keyframes: tuple[Keyframe, ...] | None = None
 ) -> np.ndarray:
     """Simulate the robot following the task's sole keyframes from the standing pose.
 

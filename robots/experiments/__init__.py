@@ -1,5 +1,5 @@
-"""The experiments: the paper's Table 1 (cRRT vs mRRT on the KHR-2HV), the trial core that every
-experiment shares, the planner registry, the model cache, the report and the CLI.
+"""The experiments: the paper's Table 1 (cRRT vs mRRT on each task's robot), the trial core
+that every experiment shares, the planner registry, the model cache, the report and the CLI.
 
 Names are imported on first use (PEP 562): the CLI's parser loads none of them.
 """

@@ -40,7 +40,7 @@ class ExperimentConfig:
 
     Attributes:
         tasks: tasks to plan: shipped names (any registered robot's: "step", "kick",
-            "backstep", "walk"; "carry", "wipe") or demonstration file paths; checked at
+            "backstep", "walk", "carry", "wipe") or demonstration file paths; checked at
             construction (each must load; no duplicate value or task name; at least one).
             Each task is planned on the robot its demonstrations name.
         trials: seeded trials per task and planner (10 in the paper).
@@ -66,7 +66,7 @@ class ExperimentConfig:
         lsml: training settings of every task's manifold; None: each task's robot's default
             (:meth:`robots.registry.RobotDriver.lsml`).
         rollout: the floating-base rollout evaluator's settings (a robot whose evaluator
-            takes other settings, such as the arm's, does not use them).
+            takes other settings, such as a fixed-base robot's kinematic one, does not use them).
         execution: how every successful path is executed as one continuous motion (the table's
             "executes" and "physical end error" rows); None skips the execution.
     """

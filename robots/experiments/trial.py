@@ -240,7 +240,7 @@ def prepare_task(
     (and widened to hold a query's start and goal).
 
     The planning problem: where the demonstrations' metadata lists planning ``queries``
-    (start/goal configurations between the demonstrated ones, as the arm's files do), query
+    (start/goal configurations between the demonstrated ones), query
     ``query`` (default the first); else the first training trajectory's ends.
 
     Args:
@@ -426,9 +426,9 @@ def run_trial(
         goal: (dim,) goal configuration instead of ``setup.goal`` (the goals experiment).
         execution: if given, a successful path is also executed as one continuous motion
             (:func:`robots.sim.execute`, judged by ``evaluator``'s thresholds).
-        target: (3,) target of the robot's task frame [m] (the humanoid's swing sole in the
-            stance frame, the arm's tool site) for the execution's task-space error; default:
-            where the goal configuration puts it.
+        target: (3,) target of the robot's task frame [m] (``RobotDriver.task_frame``: a
+            swing sole in the stance frame, a tool site) for the execution's task-space error;
+            default: where the goal configuration puts it.
 
     Returns:
         A JSON-serialisable dict: ``task``, ``robot``, ``planner``, ``seed``, ``settings``,
@@ -444,7 +444,7 @@ def run_trial(
         is not executed: ``executable`` False, ``exec_reason`` "no path", the rest None.
         For a task with a known constraint (the robot's driver measures one) also
         ``violation`` ({quantity: {"max", "mean"}} along the path; None without a path), and
-        the driver's execution fields (the arm: ``tracking_error_rad``, ``exec_violation``).
+        the driver's own execution fields (e.g. ``tracking_error_rad``, ``exec_violation``).
 
     Raises:
         RobotError: an unknown planner, a bad seed or goal.
@@ -513,8 +513,16 @@ def _execute(setup, result, robot, evaluator, execution, goal_q, target, drv) ->
     target = np.asarray(target, dtype=np.float64)
     if target.shape != (3,) or not np.isfinite(target).all():
         raise RobotError(f"target must be a finite (3,) position [m]; got {target!r}")
-    out = drv.execute(robot, evaluator, result.path.numpy(), execution, task=setup.task,
-                      stance=setup.stance, end_support=setup.end_support, target=target)  # fmt: skip
+    out = drv.execute(
+        robot,
+        evaluator,
+        result.path.numpy(),
+        execution,
+        task=setup.task,
+        stance=setup.stance,
+        end_support=setup.end_support,
+        target=target,
+    )
     return {**out, "execution_time_s": time.perf_counter() - t0}
 
 

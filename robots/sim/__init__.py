@@ -13,8 +13,8 @@ from .execution import (
     execute_trajectory,
     load_trajectory,
     relative_swing,
-    swing_position,
     save_trajectory,
+    swing_position,
     time_path,
 )
 from .ik import LegIK
