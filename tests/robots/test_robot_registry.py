@@ -9,8 +9,14 @@ import pytest
 
 from robots import RobotError
 from robots.demonstrations import Task, as_task
-from robots.demonstrations.data import Demonstrations, DemonstrationFormatError, read, save
-from robots.experiments.trial import PlannerSettings, TaskSetup, prepare_task, run_trial, task_driver
+from robots.demonstrations.data import DemonstrationFormatError, Demonstrations, read, save
+from robots.experiments.trial import (
+    PlannerSettings,
+    TaskSetup,
+    prepare_task,
+    run_trial,
+    task_driver,
+)
 from robots.registry import RobotRegistry, registry
 from robots.sim import ExecutionConfig
 from torchmanifold import LSMLConfig, read_metadata
@@ -47,7 +53,8 @@ def test_a_registry_file_with_a_bad_entry_is_refused_naming_it(tmp_path):
 
 
 def test_tasks_name_their_robot_and_old_files_are_the_default_robots():
-    assert as_task("step").robot == "khr2hv" and "robot" not in as_task("step").demonstrations.metadata
+    step = as_task("step")
+    assert step.robot == "khr2hv" and "robot" not in step.demonstrations.metadata
     assert as_task("carry").robot == as_task("wipe").robot == "arm"
     assert task_driver("carry").planning_joints == as_task("carry").demonstrations.joint_names
 
