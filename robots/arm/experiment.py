@@ -7,15 +7,11 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 
-from planners import neighbour_step_size
 from torchmanifold import LSMLConfig
 
-from ..exceptions import RobotError
-from ..experiments.cache import load_or_train
-from ..experiments.trial import PlannerSettings, TaskSetup, run_trial, sampling_box
-from .demonstrations import evaluator_for, load_demonstrations
+from ..experiments.trial import PlannerSettings, TaskSetup, prepare_task, run_trial
+from .demonstrations import evaluator_for
 from .evaluation import ArmEvaluator
 from .robot import Arm
 from .tasks import task, violation
@@ -54,7 +50,7 @@ def prepare(
     bound_floor: float = 0.1,
 ) -> ArmSetup:
     """Train the task's manifold on its shipped demonstrations (or load it from the cache) and
-    set up one of its queries.
+    set up one of its queries: :func:`robots.experiments.prepare_task` with the arm's query.
 
     Args:
         arm: the arm.
@@ -68,31 +64,9 @@ def prepare(
     Raises:
         RobotError: a bad query index.
     """
-    t = task(name)
-    demos = load_demonstrations(name)
-    queries = demos.metadata["queries"]
-    if isinstance(query, bool) or not isinstance(query, int) or not 0 <= query < len(queries):
-        raise RobotError(f"query must be an index in [0, {len(queries)}); got {query!r}")
-    qu = queries[query]
-    arrays = [np.asarray(a, dtype=np.float64) for a in demos.trajectories]
-    trajs = [torch.tensor(a) for a in arrays]
-    model, training, path = load_or_train(cache_dir, f"arm-{name}", trajs, lsml)
-    dx = neighbour_step_size(model, trajs)
-    lower, upper = sampling_box(arrays, arm, bound_margin, bound_floor)
-    start, goal = np.asarray(qu["start"]), np.asarray(qu["goal"])
-    setup = TaskSetup(
-        task=name,
-        source=None,
-        checkpoint=str(path),
-        step_size=float(dx),
-        start=start,
-        goal=goal,
-        lower=np.minimum(lower, np.minimum(start, goal)),
-        upper=np.maximum(upper, np.maximum(start, goal)),
-        training=training,
-    )
-    demo_v = violation(arm, t, np.concatenate(arrays), np.inf).summary()
-    return ArmSetup(setup, qu["label"], demo_v)
+    setup = prepare_task(name, cache_dir, lsml=lsml, robot=arm, bound_margin=bound_margin,
+                         bound_floor=bound_floor, query=query)  # fmt: skip
+    return ArmSetup(setup, setup.query, setup.demo_violation)
 
 
 def trial(

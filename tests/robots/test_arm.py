@@ -279,8 +279,12 @@ def test_demonstrations_are_regenerated_by_the_recorder(arm):
 
 
 def test_arm_file_is_refused_as_a_humanoid_file():
+    """A file is validated against the robot its metadata names: the arm's, not the humanoid's
+    (whose joints, asked for explicitly, refuse it)."""
     from robots.arm.demonstrations import DATA_DIR
+    from robots.demonstrations.data import robot_joints
 
     with pytest.raises(DemonstrationFormatError, match="joint_names"):
-        read(DATA_DIR / "carry.json")
+        read(DATA_DIR / "carry.json", joint_names=robot_joints("khr2hv"))
+    assert read(DATA_DIR / "carry.json").joint_names == JOINTS
     assert read(DATA_DIR / "carry.json", joint_names=JOINTS).task == "carry"
