@@ -41,6 +41,9 @@ class Kinematics:
     """
 
     def __init__(self, robot: Robot, dtype: torch.dtype = torch.float64) -> None:
+        if getattr(robot, "fixed_base", False):
+            raise InvalidConfigurationError("Kinematics gives a floating base's feet and CoM; "
+                                            "this robot is fixed-base")  # fmt: skip
         self.robot = robot
         root_name = robot.spec.root_body
         self.chain = build_chain_from_model(robot.model, root_name).to(dtype=dtype)

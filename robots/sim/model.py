@@ -1,7 +1,7 @@
-"""A robot model handle: any MJCF with a floating base, its actuated and planning joints, feet,
-sensors and standing keyframe. Every robot fact (dimensions, limits, state offsets, sole sizes,
-servo gains, the standing pose) is read from the compiled ``MjModel``; the :class:`RobotSpec`
-only names things in the MJCF."""
+"""A robot model handle: any MJCF, with a floating base (its feet, sensors and standing
+keyframe) or fixed (its joints and rest keyframe only), and its actuated and planning joints.
+Every robot fact (dimensions, limits, state offsets, sole sizes, servo gains, the standing pose)
+is read from the compiled ``MjModel``; the :class:`RobotSpec` only names things in the MJCF."""
 
 from __future__ import annotations
 
@@ -36,35 +36,63 @@ class FootSpec:
     floor_contact: str
 
 
+FLOATING_FIELDS = ("left", "right", "root_body", "gyro", "up_axis", "self_contact", "robot_floor")
+"""The :class:`RobotSpec` fields a floating-base robot needs and a fixed-base robot lacks."""
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     """What :class:`Robot` needs to know of an MJCF beyond the model itself: names only, and the
     one servo fact a linear position actuator cannot hold.
 
+    A floating-base robot (balance judged by the rollout) names every field. A fixed-base robot
+    (bolted to its table) names only ``scene``, ``planning_joints``, ``max_speed`` and its rest
+    keyframe ``stand_key``: no feet, no IMU, no floor sensors (``root_body`` None).
+
     Attributes:
         scene: the MJCF file to load (the robot in its scene, floor and floor sensors included).
         planning_joints: the actuated joints that are planned, in planning order.
-        left, right: the feet.
-        root_body: the floating-base body (its free joint places the robot).
-        gyro: gyroscope sensor on the root body [rad/s].
-        up_axis: ``framezaxis`` sensor of the root body (tilt).
-        self_contact: contact sensor of the robot with itself (``data="found"``).
-        robot_floor: contact sensor of the robot's subtree with the floor (``data="found"``).
+        left, right: the feet (floating base only).
+        root_body: the floating-base body (its free joint places the robot); None: fixed base.
+        gyro: gyroscope sensor on the root body [rad/s] (floating base only).
+        up_axis: ``framezaxis`` sensor of the root body (tilt) (floating base only).
+        self_contact: contact sensor of the robot with itself (``data="found"``) (floating
+            base only).
+        robot_floor: contact sensor of the robot's subtree with the floor (``data="found"``)
+            (floating base only).
         max_speed: the servos' velocity clamp [rad/s] (emulated by the rollout's targets).
-        stand_key: name of the standing keyframe in the MJCF.
+        stand_key: name of the standing (fixed base: rest) keyframe in the MJCF.
     """
 
     scene: Path | str
     planning_joints: tuple[str, ...]
-    left: FootSpec
-    right: FootSpec
-    root_body: str
-    gyro: str
-    up_axis: str
-    self_contact: str
-    robot_floor: str
-    max_speed: float
+    left: FootSpec | None = None
+    right: FootSpec | None = None
+    root_body: str | None = None
+    gyro: str | None = None
+    up_axis: str | None = None
+    self_contact: str | None = None
+    robot_floor: str | None = None
+    max_speed: float | None = None
     stand_key: str = "stand"
+
+    def __post_init__(self) -> None:
+        if self.max_speed is None:
+            raise InvalidConfigurationError("a RobotSpec needs max_speed [rad/s]")
+        given = [f for f in FLOATING_FIELDS if getattr(self, f) is not None]
+        if self.root_body is None and given:
+            raise InvalidConfigurationError(
+                f"a fixed-base RobotSpec (root_body None) has no {given}: those are a floating "
+                "base's feet and sensors"
+            )
+        missing = [f for f in FLOATING_FIELDS if getattr(self, f) is None]
+        if self.root_body is not None and missing:
+            raise InvalidConfigurationError(f"a floating-base RobotSpec needs {missing}")
+
+    @property
+    def fixed_base(self) -> bool:
+        """True when the robot has no floating base (no feet, no IMU)."""
+        return self.root_body is None
 
 
 @dataclass(frozen=True)
@@ -93,7 +121,10 @@ def _named(model: mujoco.MjModel, kind: str, name: str) -> int:
 
 
 class Robot:
-    """A floating-base robot in its MuJoCo scene, with the facts a planner and an evaluator need.
+    """A robot in its MuJoCo scene, with the facts a planner and an evaluator need. A
+    fixed-base robot (``spec.fixed_base``) has no root, feet or soles: ``root_body``,
+    ``root_qpos``, ``root_dof``, ``sites`` and ``sole_half`` are None and
+    :meth:`place_on_foot` refuses it.
 
     Attributes:
         spec: the names it was built from.
@@ -126,13 +157,15 @@ class Robot:
         self.dof_index = m.jnt_dofadr[jids].copy()
         if (np.diff(self.qpos_index) <= 0).any():
             raise InvalidConfigurationError("actuator order must equal the qpos order of joints")
-        root = _named(m, "body", spec.root_body)
-        jroot = m.body_jntadr[root]
-        if jroot < 0 or m.jnt_type[jroot] != mujoco.mjtJoint.mjJNT_FREE:
-            raise InvalidConfigurationError(f"body {spec.root_body!r} has no free joint")
-        self.root_body = root
-        self.root_qpos = int(m.jnt_qposadr[jroot])
-        self.root_dof = int(m.jnt_dofadr[jroot])
+        self.root_body = self.root_qpos = self.root_dof = None
+        if not spec.fixed_base:
+            root = _named(m, "body", spec.root_body)
+            jroot = m.body_jntadr[root]
+            if jroot < 0 or m.jnt_type[jroot] != mujoco.mjtJoint.mjJNT_FREE:
+                raise InvalidConfigurationError(f"body {spec.root_body!r} has no free joint")
+            self.root_body = root
+            self.root_qpos = int(m.jnt_qposadr[jroot])
+            self.root_dof = int(m.jnt_dofadr[jroot])
         self.lower = m.jnt_range[jids, 0].copy()
         self.upper = m.jnt_range[jids, 1].copy()
         self.planning_joints = tuple(spec.planning_joints)
@@ -146,11 +179,13 @@ class Robot:
         key = _named(m, "key", spec.stand_key)
         self.stand_qpos = m.key_qpos[key].copy()
         self.stand = self.stand_qpos[self.qpos_index[self.planning_index]].copy()
-        feet = {Support.LEFT: spec.left, Support.RIGHT: spec.right}
-        self.sites = BySide({s: _named(m, "site", f.site) for s, f in feet.items()})
-        self.sole_half = BySide(
-            {s: m.geom_size[_named(m, "geom", f.geom), :2].copy() for s, f in feet.items()}
-        )
+        self.sites = self.sole_half = None
+        if not spec.fixed_base:
+            feet = {Support.LEFT: spec.left, Support.RIGHT: spec.right}
+            self.sites = BySide({s: _named(m, "site", f.site) for s, f in feet.items()})
+            self.sole_half = BySide(
+                {s: m.geom_size[_named(m, "geom", f.geom), :2].copy() for s, f in feet.items()}
+            )
         kp, kv = m.actuator_gainprm[:, 0], -m.actuator_biasprm[:, 2]
         self.servo_gain = np.where(kv > 0, kp / np.where(kv > 0, kv, 1), np.inf)
         self.max_speed = float(spec.max_speed)
@@ -173,12 +208,21 @@ class Robot:
         out[..., self.planning_index] = q
         return out
 
+    @property
+    def fixed_base(self) -> bool:
+        """True for a robot without a floating base (no feet, no IMU)."""
+        return self.spec.fixed_base
+
     def qpos(self, full: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
         """(nu,) actuated joints -> (nq,) position, the free joint at ``base`` (7) or the
-        identity at the origin."""
+        identity at the origin (a fixed-base robot: ``base`` must be None)."""
         out = np.zeros(self.model.nq)
         r = self.root_qpos
-        out[r : r + 7] = (0, 0, 0, 1, 0, 0, 0) if base is None else base
+        if r is None:
+            if base is not None:
+                raise InvalidConfigurationError("a fixed-base robot has no base to place")
+        else:
+            out[r : r + 7] = (0, 0, 0, 1, 0, 0, 0) if base is None else base
         out[self.qpos_index] = full
         return out
 
@@ -230,6 +274,8 @@ class Robot:
     def sole_corner_heights(self, data: mujoco.MjData, side) -> np.ndarray:
         """(4,) heights of a sole's rectangle corners above the floor, from ``data``'s
         kinematics [m]."""
+        if self.fixed_base:
+            raise InvalidConfigurationError("a fixed-base robot has no soles")
         s = Support.side(side)
         sid = self.sites[s]
         hx, hy = self.sole_half[s]
@@ -249,6 +295,8 @@ class Robot:
         Returns:
             A :class:`PlacementResult`.
         """
+        if self.fixed_base:
+            raise InvalidConfigurationError("a fixed-base robot has no feet to stand on")
         q = self.check(q)
         if stance == "auto":
             left = self.place_on_foot(q, Support.LEFT, heading)
@@ -280,4 +328,11 @@ class Robot:
         return PlacementResult(d.qpos.copy(), stance, z, Support.DOUBLE if down else stance)
 
 
-__all__ = ["FootSpec", "RobotSpec", "Robot", "PlacementResult", "PENETRATION_TOL"]
+__all__ = [
+    "FootSpec",
+    "RobotSpec",
+    "Robot",
+    "PlacementResult",
+    "PENETRATION_TOL",
+    "FLOATING_FIELDS",
+]

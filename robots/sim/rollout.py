@@ -144,6 +144,11 @@ class RolloutEvaluator:
     """
 
     def __init__(self, robot: Robot, config: RolloutConfig | None = None) -> None:
+        if getattr(robot, "fixed_base", False):
+            raise InvalidConfigurationError(
+                "the rollout evaluator judges a floating base's balance (feet, IMU); this robot "
+                "is fixed-base: use its registry driver's evaluator"
+            )
         self.robot = robot
         self.config = cfg = config or RolloutConfig()
         m = robot.model

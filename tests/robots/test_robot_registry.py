@@ -112,3 +112,27 @@ def test_plan_and_execute_through_the_same_functions(task, tmp_path):
                 assert "violation" not in rec and setup.demo_violation is None
     finally:
         getattr(ev, "close", lambda: None)()
+
+
+def test_robot_spec_of_a_fixed_base_robot_needs_no_feet_nor_imu():
+    """The arm's MJCF as a plain :class:`robots.sim.Robot`: joints, limits and rest pose from
+    the model; no feet, no IMU; the floating base's tools refuse it by name."""
+    from robots.arm import SCENE_XML, Arm
+    from robots.exceptions import InvalidConfigurationError
+    from robots.sim import Robot, RobotSpec, RolloutEvaluator
+
+    drv = registry().driver("arm")
+    spec = RobotSpec(SCENE_XML, drv.planning_joints, max_speed=2.175, stand_key="home")
+    r = Robot(spec)
+    arm = Arm()
+    assert r.fixed_base and r.dim == 7 and r.sites is None and r.root_qpos is None
+    assert np.array_equal(r.planning_lower, arm.lower) and np.array_equal(r.stand, arm.home)
+    assert r.qpos(r.full(arm.home)).shape == (arm.model.nq,)
+    with pytest.raises(InvalidConfigurationError, match="no feet"):
+        r.place_on_foot(arm.home)
+    with pytest.raises(InvalidConfigurationError, match="fixed-base"):
+        RolloutEvaluator(r)
+    with pytest.raises(InvalidConfigurationError, match="has no \\['gyro'\\]"):
+        RobotSpec(SCENE_XML, drv.planning_joints, gyro="gyro", max_speed=1.0)
+    with pytest.raises(InvalidConfigurationError, match="needs \\['left'"):
+        RobotSpec(SCENE_XML, drv.planning_joints, root_body="base", max_speed=1.0)
