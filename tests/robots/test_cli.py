@@ -13,6 +13,7 @@ import pytest
 
 from robots.demonstrations import load_demonstrations
 from robots.experiments.cli import DEMOS_COMMANDS, SUBCOMMANDS, main, table1_main
+from robots.path_file import read_path
 
 ROOT = Path(__file__).parents[2]
 FAST_FIT = ["--n-iter", "10", "--n-restarts", "1", "--n-centres", "20"]
@@ -89,6 +90,9 @@ def test_plan_and_execute_by_file_path(user_files, tmp_path, capsys):
     q = np.array(doc["path"])
     assert doc["format"] == "manifold-rrt.path" and q.shape[1] == 10 and len(q) >= 2
     assert np.allclose(q[0], load_demonstrations(user_files / "mine.json").start)
+    planned = read_path(path, joint_names=doc["joint_names"])  # the library reads it too
+    assert np.array_equal(planned.vertices, q) and planned.success and planned.planner == "mRRT"
+    assert planned.metrics == doc["metrics"] and planned.to_json() == doc
     with (tmp_path / "path.csv").open() as f:
         rows = list(csv.reader(f))
     assert rows[0] == doc["joint_names"] and np.allclose(np.array(rows[1:], float), q)

@@ -1,0 +1,204 @@
+"""`mrrt execute PATH`: run a path as one continuous motion in MuJoCo."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from .. import cli_common as cc
+from .base import UsageError, load_demos, n_joints, robot_and_evaluator
+
+
+def _read_path(path: Path):
+    """(vertices or None, trajectory or None, defaults) from a path JSON/CSV, a demonstration
+    file or an exported trajectory."""
+    from ...exceptions import RobotError
+    from ...khr2hv import PLANNING_JOINTS
+    from ...path_file import FORMAT as PATH_FORMAT
+    from ...path_file import PathFileError, parse_path, read_path_csv
+    from ...sim import load_trajectory
+    from ...sim.execution import FORMAT as TRAJ_FORMAT
+
+    defaults: dict = {}
+    if path.suffix.lower() == ".csv":
+        sidecar = path.with_suffix(".json")
+        if sidecar.is_file():
+            try:
+                if json.loads(sidecar.read_text()).get("format") == TRAJ_FORMAT:
+                    return None, load_trajectory(path), defaults
+            except (ValueError, RobotError, OSError, KeyError, TypeError) as e:
+                raise UsageError(
+                    f"{str(path)!r}: cannot read the exported trajectory: {e}"
+                ) from None
+        try:
+            return read_path_csv(path, PLANNING_JOINTS), None, defaults
+        except PathFileError as e:
+            raise UsageError(str(e)) from None
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise UsageError(f"{str(path)!r}: not a readable JSON file: {e}") from None
+    fmt = doc.get("format") if isinstance(doc, dict) else None
+    if fmt == TRAJ_FORMAT:
+        try:
+            return None, load_trajectory(path), defaults
+        except (RobotError, OSError, ValueError, KeyError, TypeError) as e:
+            raise UsageError(f"{str(path)!r}: cannot read the exported trajectory: {e}") from None
+    if fmt == "manifold-rrt.demonstrations":
+        return None, None, {"demos": load_demos(str(path))}
+    if fmt != PATH_FORMAT:
+        raise UsageError(
+            f"{str(path)!r}: format {fmt!r}; expected a path ({PATH_FORMAT!r}, from mrrt plan), "
+            f"an exported trajectory ({TRAJ_FORMAT!r}) or demonstrations"
+        )
+    try:
+        planned = parse_path(doc, str(path), joint_names=PLANNING_JOINTS)
+    except PathFileError as e:
+        raise UsageError(str(e)) from None
+    for k in ("target", "stance", "end_support"):
+        if getattr(planned, k) is not None:
+            defaults[k] = getattr(planned, k)
+    if planned.success is False:  # a hand-made path records no planning at all
+        defaults["planning_failed"] = planned.status or "unknown status"
+    q = planned.vertices
+    return q, None, defaults
+
+
+def _execute(args) -> int:
+    import numpy as np
+
+    from ...exceptions import InvalidConfigurationError
+    from ...sim import ExecutionConfig, execute, execute_trajectory, save_trajectory, time_path
+    from ...sim.execution import fastest_target_step
+
+    q, traj, defaults = _read_path(args.path)
+    failed = defaults.pop("planning_failed", None)
+    if failed is not None and not args.anyway:
+        print(f"{str(args.path)!r}: planning failed ({failed}); the path does not reach the "
+              "goal: not executed (--anyway plays it)")  # fmt: skip
+        return 1
+    if "demos" in defaults:
+        demos = defaults.pop("demos")
+        if not 0 <= args.index < len(demos.trajectories):
+            raise UsageError(
+                f"--index {args.index}: the file has {len(demos.trajectories)} trajectories"
+            )
+        q = demos.trajectories[args.index]
+        if demos.metadata.get("end_support"):
+            defaults["end_support"] = demos.metadata["end_support"]
+    if q is not None:
+        n = n_joints()
+        if q.ndim != 2 or q.shape[1] != n or len(q) < 2 or not np.isfinite(q).all():
+            raise UsageError(
+                f"{str(args.path)!r}: a path must be (T, {n}) finite joint angles, T >= 2; "
+                f"got shape {q.shape}"
+            )
+    if args.target is not None and len(args.target) != 3:
+        raise UsageError(f"--target needs x,y,z [m]; got {len(args.target)} numbers")
+    try:
+        cfg = ExecutionConfig(
+            speed_fraction=args.speed_fraction,
+            min_segment_time=args.min_segment_time,
+            hold_time=args.hold_time,
+            compensate=not args.no_compensation,
+        )
+    except InvalidConfigurationError as e:
+        raise UsageError(str(e)) from None
+    target = args.target if args.target is not None else defaults.get("target")
+    stance = args.stance or defaults.get("stance", "r")
+    end_support = args.end_support or defaults.get("end_support")
+    robot, ev = robot_and_evaluator()
+    try:
+        if traj is None:
+            try:
+                traj = time_path(robot, q, cfg)
+            except InvalidConfigurationError as e:
+                raise UsageError(f"{str(args.path)!r}: {e}") from None
+        elif traj.joint_names != tuple(robot.joint_names):
+            raise UsageError(f"{str(args.path)!r}: joint names differ from the robot's")
+        else:
+            excess, row, joint, step = fastest_target_step(robot, traj)
+            if excess > 1 + 1e-9:  # time_path's own targets meet the clamp to rounding
+                print(
+                    f"warning: {args.path}: row {row} moves {joint}'s target by {step:.3g} rad "
+                    f"in one {1e3 * traj.dt:g} ms step, {excess:.1f}x what the servos follow; "
+                    "the robot will lag this trajectory",
+                    file=sys.stderr,
+                )
+        if failed is not None:
+            print(f"PLANNING FAILED ({failed}): playing the path anyway (--anyway)")
+        comp = "servo compensation on" if traj.config.compensate else "no servo compensation"
+        print(
+            f"executing {traj.n_segments} segments, {traj.duration:.2f} s "
+            f"(speed fraction {traj.config.speed_fraction}, hold {traj.config.hold_time} s, "
+            f"{comp})"
+        )
+        aim = None if target is None else np.asarray(target, dtype=float)
+        if q is not None:  # a path: timed, compensated and judged as every experiment does
+            res = execute(robot, q, cfg, ev, target=aim, stance=stance, end_support=end_support)
+            traj = res.trajectory  # what was executed (the bare commands if those won)
+        else:  # an exported trajectory: its own servo commands, as they are
+            res = execute_trajectory(robot, traj, ev, aim, stance=stance, end_support=end_support)
+    finally:
+        ev.close()
+    verdict = "EXECUTES" if res.valid else "FAILS"
+    print(f"verdict: {verdict} ({res.reason})")
+    if q is not None and cfg.compensate and traj.offsets is None:
+        print("  (the compensated commands did not execute where the bare ones do: bare commands)")
+    if failed is not None:
+        print(f"  but planning failed ({failed}): this motion does not reach the planned goal")
+    if not res.valid:
+        print(f"  first failing segment: {res.failed_segment} of {traj.n_segments} "
+              f"(ends at {res.failed_time:.3f} s): {res.reason}")  # fmt: skip
+    print(f"  end support: {res.end_support}" + (f" (asked: {end_support})" if end_support else ""))
+    sp = ", ".join(f"{1e3 * v:.1f}" for v in res.swing_position)
+    print(f"  swing foot in the stance frame: ({sp}) mm, yaw {math.degrees(res.swing_yaw):.1f} deg")
+    if res.task_error is not None:
+        print(f"  task-space error: {res.task_error_mm:.1f} mm (target {list(target)} m)")
+    print(f"  max tilt {res.max_tilt_deg:.1f} deg, max gyro {res.max_gyro:.2f} rad/s")
+    if args.export is not None:
+        c, j = save_trajectory(traj, args.export)
+        print(f"-> {c} and {j}")
+    if args.gif is not None or args.filmstrip is not None:
+        from ...render import render_execution
+
+        render_execution(robot, res, filmstrip_png=args.filmstrip, gif=args.gif)
+        for p in (args.filmstrip, args.gif):
+            if p is not None:
+                print(f"-> {p}")
+    return 0 if res.valid and failed is None else 1
+
+
+def register(sub) -> list:
+    """Add the subcommand to ``sub``; returns its leaf parsers."""
+    e = sub.add_parser(
+        "execute",
+        help="run a path as one continuous motion in MuJoCo",
+        description="Time a path at the servo rate and run it from a static start as one "
+        "motion; print the verdict, the first failing segment, the end support and the "
+        "task-space error. PATH: a path from mrrt plan (JSON or CSV), an exported trajectory "
+        "(--export), or a demonstration file (--index). Exit 0 if it executes, 1 if not.",
+    )
+    e.add_argument("path", type=cc.existing_file, metavar="PATH")
+    e.add_argument("--index", type=int, default=0, help="trajectory of a demonstration file (0)")
+    e.add_argument("--speed-fraction", type=cc.positive_float, default=0.5,
+                   help="fraction of the servo speed limit, in (0, 1] (0.5)")  # fmt: skip
+    e.add_argument("--min-segment-time", type=cc.positive_float, default=0.05, help="[s] (0.05)")
+    e.add_argument("--hold-time", type=cc.positive_float, default=0.5, help="final hold [s] (0.5)")
+    e.add_argument("--target", type=cc.finite_vector, metavar="X,Y,Z",
+                   help="swing-sole target [m] for the error (default: the path file's)")  # fmt: skip
+    e.add_argument("--stance", choices=("l", "r"), help="stance foot (default: the file's, or r)")
+    e.add_argument("--end-support", choices=("double", "left", "right"),
+                   help="support phase the motion must end in")  # fmt: skip
+    e.add_argument("--export", type=cc.trajectory_csv, metavar="TRAJ.csv",
+                   help="write the timed trajectory: CSV plus a JSON sidecar")  # fmt: skip
+    e.add_argument("--gif", type=cc.output_file, help="render the physical motion to a GIF")
+    e.add_argument("--filmstrip", type=cc.output_file, help="render a filmstrip PNG")
+    e.add_argument("--no-compensation", action="store_true",
+                   help="command the bare vertices (no servo sag compensation)")  # fmt: skip
+    e.add_argument("--anyway", action="store_true",
+                   help="play a path whose planning failed (it still exits 1)")  # fmt: skip
+    e.set_defaults(handler=_execute)
+    return [e]

@@ -1,0 +1,156 @@
+"""`mrrt table1` (also `mrrt-table1`): the paper's Table 1."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .. import cli_common as cc
+from .base import Parser, UsageError, load_demos
+
+
+def _task_source(text: str) -> str:
+    """A --tasks entry: a shipped task's name or a demonstration file's path."""
+    from ...demonstrations.names import MOTION_NAMES as MOTIONS
+
+    if text in MOTIONS:
+        return text
+    p = Path(text)
+    if p.is_file():
+        return text
+    if p.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a folder; expected a demonstration file")
+    raise argparse.ArgumentTypeError(
+        f"unknown task {text!r}: neither a shipped task ({', '.join(sorted(MOTIONS))}) nor a file"
+    )
+
+
+def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
+    from ...demonstrations.names import MOTION_NAMES as MOTIONS
+    from ...demonstrations.names import PAPER_TASKS
+
+    with_paper = [t for t in sorted(MOTIONS) if t in PAPER_TASKS]
+    without = [t for t in sorted(MOTIONS) if t not in with_paper]
+    p.add_argument(
+        "--quick", action="store_true", help="a quick look: 2 trials, 800 iterations per run"
+    )
+    p.add_argument(
+        "--trials", type=cc.positive_int, help="trials per task and planner (default 10)"
+    )
+    p.add_argument(
+        "--tasks",
+        nargs="+",
+        type=_task_source,
+        metavar="TASK",
+        help=f"shipped tasks ({', '.join(with_paper)} with the paper's values; "
+        f"{', '.join(without)} without) or demonstration files (default step kick backstep)",
+    )
+    p.add_argument(
+        "--planners",
+        nargs="+",
+        type=cc.planner_name,
+        metavar="NAME",
+        help=f"planners to compare, one column each, the first the ratios' baseline "
+        f"({', '.join(cc.PLANNER_NAMES)}; default crrt mrrt)",
+    )
+    p.add_argument(
+        "--max-iterations",
+        type=cc.positive_int,
+        help="iteration budget per planning run (default 3000)",
+    )
+    p.add_argument("--seed", type=cc.seed, default=0, help="trial i uses planner seed SEED + i")
+    p.add_argument(
+        "--out",
+        type=cc.results_dir,
+        default=Path("results/table1"),
+        help="results folder: new, empty, or an earlier result set (default results/table1)",
+    )
+    p.add_argument("--no-render", action="store_true", help="skip the filmstrips and GIFs")
+    cc.add_runner_arguments(p)
+
+
+def _table1_check(args) -> None:
+    if args.address is not None and args.backend != "ray":
+        raise UsageError("--address needs --backend ray")
+    if args.backend == "ray":
+        from ...runner import BackendUnavailableError, import_ray
+
+        try:
+            import_ray()
+        except BackendUnavailableError as e:
+            raise UsageError(str(e)) from None
+    tasks = args.tasks or []
+    dup = sorted({t for t in tasks if tasks.count(t) > 1})
+    if dup:
+        raise UsageError(f"--tasks names {dup} more than once")
+    for t in tasks:
+        load_demos(t)  # a damaged or foreign file is a bad argument
+
+
+def parse(argv: list[str] | None = None):
+    """The :class:`ExperimentConfig` of ``mrrt table1`` arguments (kept for callers of the old
+    ``mrrt-table1`` parser)."""
+    p = Parser(prog="mrrt table1")
+    _add_table1_arguments(p)
+    args = p.parse_args(argv)
+    return _table1_config(args)
+
+
+def _table1_config(args):
+    from ..config import ExperimentConfig
+
+    kw = {"workers": args.workers, "seed": args.seed, "out": args.out, "render": not args.no_render}
+    if args.quick:
+        kw.update(trials=2, max_iterations=800)
+    if args.trials is not None:
+        kw["trials"] = args.trials
+    if args.max_iterations is not None:
+        kw["max_iterations"] = args.max_iterations
+    if args.tasks:
+        kw["tasks"] = tuple(args.tasks)
+    if args.planners:
+        kw["planners"] = tuple(args.planners)
+    return ExperimentConfig(**kw)
+
+
+def _table1(args) -> int:
+    from ...exceptions import RobotError
+    from ...runner import OutputDirError, RunInterrupted, RunnerConfig
+    from ..table1 import run
+
+    _table1_check(args)
+    try:
+        cfg = _table1_config(args)
+        runner = RunnerConfig(backend=args.backend, workers=args.workers, address=args.address)
+    except RobotError as e:
+        raise UsageError(str(e)) from None
+    print(
+        f"Table 1: tasks {', '.join(cfg.tasks)}; {cfg.trials} trials; {args.workers} "
+        f"{'Ray actors' if args.backend == 'ray' else 'workers'} -> {cfg.out}"
+    )
+    try:
+        results = run(cfg, runner=runner, resume=args.resume)
+    except OutputDirError as e:  # raised before any training
+        raise UsageError(str(e)) from None
+    except RunInterrupted as e:
+        print(f"mrrt table1: {e}; run again with --resume to finish", file=sys.stderr)
+        return e.exit_code
+    print((Path(cfg.out) / "table1.md").read_text())
+    from ..report import numerics_line
+
+    print(numerics_line(results))
+    print(f"done in {results['total_time_s'] / 60:.1f} min; report: {results['report']}")
+    return 0
+
+
+def register(sub) -> list:
+    """Add the subcommand to ``sub``; returns its leaf parsers."""
+    t = sub.add_parser(
+        "table1",
+        help="reproduce the paper's Table 1 (cRRT vs mRRT)",
+        description="Reproduce Table 1 of Havoutis & Ramamoorthy: cRRT vs mRRT on the KHR-2HV.",
+    )
+    _add_table1_arguments(t)
+    t.set_defaults(handler=_table1)
+    return [t]
