@@ -11,8 +11,6 @@ import numpy as np
 
 from ..exceptions import ViewerError
 
-PATH_FORMAT = "manifold-rrt.path"
-PATH_FORMAT_VERSION = 1
 KINDS = ("plan", "trajectory", "result set")
 
 
@@ -64,6 +62,8 @@ def read(path, planning_joints, joint_names) -> Opened:
     Raises:
         ViewerError: the file is missing or none of these, naming it and what was found.
     """
+    from ..path_file import FORMAT as PATH_FORMAT
+    from ..path_file import PathFileError, parse_path
     from ..sim import load_trajectory
     from ..sim.execution import FORMAT as TRAJ_FORMAT
 
@@ -96,31 +96,21 @@ def read(path, planning_joints, joint_names) -> Opened:
             raise ViewerError(f"{str(p)!r}: its joints {traj.joint_names} are not the robot's")
         return Opened("trajectory", f"trajectory {p.name}", traj.path, traj)
     if fmt == PATH_FORMAT:
-        if doc.get("format_version") != PATH_FORMAT_VERSION:
-            raise ViewerError(
-                f"{str(p)!r}: format_version {doc.get('format_version')!r}; the viewer reads "
-                f"{PATH_FORMAT_VERSION}"
-            )
-        if doc.get("joint_names") != list(planning_joints):
-            raise ViewerError(f"{str(p)!r}: joint_names differ from the robot's planning joints")
-        q = _vertices(doc.get("path"), len(planning_joints), p)
-        keys = ("task", "planner", "seed", "status", "target", "stance", "end_support", "metrics")
-        meta = {k: doc[k] for k in keys if doc.get(k) is not None}
-        return Opened("plan", f"plan {p.name}", q, meta=meta)
+        try:
+            planned = parse_path(doc, str(p), joint_names=planning_joints)
+        except PathFileError as e:
+            raise ViewerError(str(e)) from None
+        keys = ("task", "planner", "seed", "status", "target", "stance", "end_support")
+        meta = {k: getattr(planned, k) for k in keys if getattr(planned, k) is not None}
+        if doc.get("metrics") is not None:
+            meta["metrics"] = planned.metrics
+        if meta.get("target") is not None:
+            meta["target"] = list(meta["target"])
+        return Opened("plan", f"plan {p.name}", planned.vertices, meta=meta)
     raise ViewerError(
         f"{str(p)!r}: format {fmt!r}; the viewer opens a path ({PATH_FORMAT!r}, mrrt plan -o), "
         f"an exported trajectory ({TRAJ_FORMAT!r}, mrrt execute --export) or a result-set folder"
     )
-
-
-def _vertices(rows, dim: int, p: Path) -> np.ndarray:
-    try:
-        q = np.asarray(rows, dtype=float)
-    except (ValueError, TypeError) as e:
-        raise ViewerError(f"{str(p)!r}: path: {e}") from None
-    if q.ndim != 2 or q.shape[1] != dim or len(q) < 1 or not np.isfinite(q).all():
-        raise ViewerError(f"{str(p)!r}: path must be finite (T, {dim}) vertices; got {q.shape}")
-    return q
 
 
 def _result_set(p: Path) -> Opened:
