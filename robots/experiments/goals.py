@@ -502,13 +502,11 @@ def plot(summary: Sequence[Mapping], cfg: GoalsConfig, path, rows: Sequence[Mapp
     one colour per planner; filled markers interpolation, open markers extrapolation; grey
     lines the family's values. A target without a goal shows rates 0 and no error. Lateral
     targets are in the report's tables, not here."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: no backend, no global figure list
 
     colours = {"cRRT": "tab:orange", "mRRT": "tab:blue"}
-    fig, axes = plt.subplots(len(cfg.tasks), 3, figsize=(13, 3.2 * len(cfg.tasks)), squeeze=False)
+    fig = Figure(figsize=(13, 3.2 * len(cfg.tasks)))
+    axes = fig.subplots(len(cfg.tasks), 3, squeeze=False)
     for row, task in zip(axes, cfg.tasks, strict=True):
         for k, planner in enumerate(cfg.planners):
             ss = sorted((s for s in summary if (s["task"], s["planner"]) == (task, planner)
@@ -545,7 +543,6 @@ def plot(summary: Sequence[Mapping], cfg: GoalsConfig, path, rows: Sequence[Mapp
         row[0].legend(title="filled: interp., open: extrap.", fontsize=8, title_fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def prepare(cfg: GoalsConfig, cache_dir, robot, evaluator) -> list[dict]:

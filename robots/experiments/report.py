@@ -126,12 +126,10 @@ def bar_chart(
 ) -> None:
     """Grouped bars (mean, std error bars) per metric and planner, the paper's values as black
     ticks where it has them."""
-    import matplotlib
+    from matplotlib.figure import Figure  # no pyplot: no backend, no global figure list
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(METRIC_LABELS), figsize=(4 * len(METRIC_LABELS), 3.6))
+    fig = Figure(figsize=(4 * len(METRIC_LABELS), 3.6))
+    axes = fig.subplots(1, len(METRIC_LABELS))
     x = np.arange(len(tasks))
     for ax, (metric, label) in zip(axes, METRIC_LABELS.items(), strict=True):
         width = 0.76 / len(planners)
@@ -149,7 +147,6 @@ def bar_chart(
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
-    plt.close(fig)
 
 
 def render_executions(

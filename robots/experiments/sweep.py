@@ -680,16 +680,14 @@ def report_markdown(spec, task_names, rows, ratios, summary, plots, wall_s: floa
 def plot_ratios(spec, task_names, records, info, axis: str, path: Path) -> None:
     """``path``: the mRRT/cRRT ratios against ``axis``'s values, one line per task, a panel
     per metric; other settings marginalised (see :func:`marginal_ratios`)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: no backend, no global figure list
 
     values = spec.grid.values(axis)
     numeric = all(isinstance(v, int | float) for v in values)
     xs = list(values) if numeric else list(range(len(values)))
     data = marginal_ratios(spec, task_names, records, info, axis)
-    fig, axes = plt.subplots(1, len(RATIO_METRICS), figsize=(4 * len(RATIO_METRICS), 3.4))
+    fig = Figure(figsize=(4 * len(RATIO_METRICS), 3.4))
+    axes = fig.subplots(1, len(RATIO_METRICS))
     for ax, (key, label) in zip(axes, RATIO_METRICS, strict=True):
         for task in task_names:
             ax.plot(xs, data[task][key], marker="o", label=task)
@@ -705,7 +703,6 @@ def plot_ratios(spec, task_names, records, info, axis: str, path: Path) -> None:
     axes[-1].legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 # ---------------------------------------------------------------------------------------------
