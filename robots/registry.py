@@ -83,6 +83,11 @@ class RobotDriver(Protocol):
     def demonstrations_measure(self, robot: Any, task: str, trajectories: Any) -> dict | None:
         """The same measure over every demonstrated sample ((T_i, dim) arrays), or None."""
 
+    def generate_demonstrations(self, out: Path, seed: int, only: Sequence[str] | None,
+                                families: bool, check: bool) -> int:  # fmt: skip
+        """Record the shipped demonstrations again into ``out`` (``check``: compare only);
+        the number of files that failed or differ."""
+
     def report_notes(self, cfg: Any) -> list[str]:
         """Lines for a Table 1 report's "how this run differs" section."""
 
@@ -163,6 +168,14 @@ class RobotRegistry:
             path = Path(drv.demonstrations_dir) / f"{task}.json"
             if path.is_file():
                 return name, path
+        return None
+
+    def robot_for_joints(self, joint_names) -> str | None:
+        """The robot whose planning joints are ``joint_names`` (in order), or None."""
+        names = tuple(joint_names)
+        for name in self.drivers:
+            if tuple(self.driver(name).planning_joints) == names:
+                return name
         return None
 
     def shipped_tasks(self) -> dict[str, str]:

@@ -41,12 +41,14 @@ class ArmDriver:
 
     def evaluator(self, robot, task: str, rollout: Mapping | None):
         """The task's :class:`~robots.arm.ArmEvaluator` (its allowed contacts, the default
-        resolution). ``rollout`` (a floating-base rollout's settings) does not apply to the
-        arm's kinematic evaluator and is not used."""
+        resolution; a task of a user's file: no allowed contact). ``rollout`` (a
+        floating-base rollout's settings) does not apply to the arm's kinematic evaluator and
+        is not used."""
         from .demonstrations import evaluator_for
-        from .tasks import task as arm_task
+        from .evaluation import ArmEvaluator
+        from .tasks import TASKS
 
-        return evaluator_for(robot, arm_task(task))
+        return evaluator_for(robot, TASKS[task]) if task in TASKS else ArmEvaluator(robot)
 
     def task_point(self, robot, q, stance: str | None):
         return robot.tool_pose(robot.check(q))[0]
@@ -70,11 +72,12 @@ class ArmDriver:
     def execute(self, robot, evaluator, path, execution, *, task, stance, end_support,
                 target) -> dict:  # fmt: skip
         """:func:`robots.arm.execution.execute`; also ``tracking_error_rad`` and
-        ``exec_violation`` (the constraint along the executed configurations)."""
+        ``exec_violation`` (the constraint along the executed configurations; None for a task
+        without a known constraint)."""
         from .execution import execute
-        from .tasks import task as arm_task
+        from .tasks import TASKS
 
-        res = execute(robot, path, execution, evaluator, arm_task(task), target)
+        res = execute(robot, path, execution, evaluator, TASKS.get(task), target)
         return {
             "executable": bool(res.valid),
             "exec_reason": res.reason,
@@ -91,22 +94,65 @@ class ArmDriver:
         import numpy as np
 
         from .evaluation import ArmEvaluatorConfig
-        from .tasks import task as arm_task
-        from .tasks import violation
+        from .tasks import TASKS, violation
 
+        if task not in TASKS:
+            return None
         res = ArmEvaluatorConfig.resolution
-        return violation(robot, arm_task(task), np.asarray(path), res).summary()
+        return violation(robot, TASKS[task], np.asarray(path), res).summary()
 
     def demonstrations_measure(self, robot, task: str, trajectories) -> dict | None:
         """The same measure over every demonstration sample (as recorded: measured through
         the servos)."""
         import numpy as np
 
-        from .tasks import task as arm_task
-        from .tasks import violation
+        from .tasks import TASKS, violation
 
+        if task not in TASKS:
+            return None
         allq = np.concatenate([np.asarray(t, dtype=float) for t in trajectories])
-        return violation(robot, arm_task(task), allq, np.inf).summary()
+        return violation(robot, TASKS[task], allq, np.inf).summary()
+
+    def generate_demonstrations(self, out, seed, only, families, check) -> int:
+        """Record the tasks' demonstrations again (:func:`robots.arm.demonstrations.record`:
+        tool IK along each stroke, played through the servos, every transition judged) into
+        ``out/<task>.json``; ``check``: compare with the files (to 1e-9 rad), write nothing.
+        ``seed`` does not apply (the recording is deterministic). Returns the number of tasks
+        whose recording failed or differs.
+
+        Raises:
+            RobotError: ``families`` (the arm has none) or an unknown task in ``only``.
+        """
+        import numpy as np
+
+        from .demonstrations import load_demonstrations, record, save_demonstrations
+
+        if families:
+            raise RobotError("the arm has no demonstration families")
+        unknown = sorted(set(only or ()) - set(self.tasks))
+        if unknown:
+            raise RobotError(f"the arm has no tasks {unknown}; its tasks: {list(self.tasks)}")
+        arm, failed = self.load(), 0
+        for name in only or self.tasks:
+            try:
+                d = record(arm, name)
+            except RobotError as e:
+                print(f"{name}: recording failed: {e}")
+                failed += 1
+                continue
+            path = Path(out) / f"{name}.json"
+            if check:
+                same = path.is_file() and all(
+                    a.shape == b.shape and np.abs(a - b).max() <= 1e-9
+                    for a, b in zip(d.trajectories, load_demonstrations(path).trajectories,
+                                    strict=False)  # fmt: skip
+                )
+                print(f"{name}: {'agrees with' if same else 'DIFFERS from'} {path}")
+                failed += not same
+            else:
+                print(f"{name}: {[len(t) for t in d.trajectories]} samples -> "
+                      f"{save_demonstrations(d, path)}")  # fmt: skip
+        return failed
 
     def report_notes(self, cfg) -> list[str]:
         """What the arm's rows measure (the paper has no arm)."""

@@ -101,6 +101,9 @@ class ArmEvaluator:
         self.calls = 0
         self.samples = 0
 
+    def close(self) -> None:
+        """Nothing to release (the evaluators' common ``close``)."""
+
     # --------------------------------------------------------------------------- kinematic
 
     def collision(self, q: np.ndarray) -> str:

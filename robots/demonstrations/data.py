@@ -60,7 +60,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import RobotError
-from .names import DATA_DIR, FAMILY_DIR, shipped_names
+from .names import DATA_DIR, FAMILY_DIR
 from .tasks import Keyframe
 
 FORMAT = "manifold-rrt.demonstrations"
@@ -452,7 +452,8 @@ def read(path: str | os.PathLike, joint_names: Sequence[str] | None = None) -> D
 def load_demonstrations(
     source: str | os.PathLike, joint_names: Sequence[str] | None = None
 ) -> Demonstrations:
-    """Demonstrations from a file path, or from a shipped set's name ("step") as a shortcut.
+    """Demonstrations from a file path, or from a shipped set's name ("step", any registered
+    robot's: "carry") as a shortcut.
 
     A plain name without a folder or suffix that names a shipped set loads the shipped file;
     anything else is a path.
@@ -465,9 +466,16 @@ def load_demonstrations(
     if isinstance(s, str) and os.sep not in s and "/" not in s and not s.endswith(".json"):
         if (DATA_DIR / f"{s}.json").is_file():
             return read(DATA_DIR / f"{s}.json", joint_names)
+        from ..registry import registry
+
+        reg = registry()
+        found = reg.shipped_task(s)
+        if found is not None:
+            return read(found[1], joint_names)
         if not Path(s).exists():
+            shipped = sorted(reg.shipped_tasks())
             raise DemonstrationFormatError(
-                s, None, f"no such file, nor a shipped set; shipped: {shipped_names()}"
+                s, None, f"no such file, nor a shipped set; shipped: {shipped}"
             )
     return read(s, joint_names)
 

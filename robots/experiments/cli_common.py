@@ -259,15 +259,17 @@ def output_dir(text: str) -> Path:
 
 def demos_dir(text: str) -> Path:
     """The folder ``mrrt demos generate`` writes into: any folder outside the installed
-    packages, or the shipped demonstrations' own folder when the packages run from a source
-    checkout (regenerating the shipped data is what the command is for)."""
-    from ..demonstrations.data import DATA_DIR
+    packages, or a registered robot's shipped demonstrations folder when the packages run from
+    a source checkout (regenerating the shipped data is what the command is for)."""
     from ..outputs import is_source_checkout
+    from ..registry import registry
 
     p = Path(text)
     if p.exists() and not p.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r} is an existing file; expected a folder")
-    if os.path.realpath(p) == os.path.realpath(DATA_DIR) and is_source_checkout():
+    reg = registry()
+    shipped = {os.path.realpath(reg.driver(n).demonstrations_dir) for n in reg.names}
+    if os.path.realpath(p) in shipped and is_source_checkout():
         return p
     return output_dir(text)
 
@@ -287,15 +289,17 @@ def results_dir(text: str) -> Path:
 
 
 def demos_source(text: str) -> str:
-    """A demonstration file's path, or a shipped set's name ("step", "walk", ...)."""
-    from ..demonstrations.names import DATA_DIR, shipped_names
+    """A demonstration file's path, or a shipped set's name (any registered robot's: "step",
+    "walk", "carry", ...)."""
+    from ..registry import registry
 
     if "/" not in text and os.sep not in text and not text.endswith(".json"):
-        if (DATA_DIR / f"{text}.json").is_file():
+        shipped = registry().shipped_tasks()  # every registered robot's
+        if text in shipped:
             return text
         if not Path(text).exists():
             raise argparse.ArgumentTypeError(
-                f"{text!r} is neither a file nor a shipped set ({', '.join(shipped_names())})"
+                f"{text!r} is neither a file nor a shipped set ({', '.join(sorted(shipped))})"
             )
     p = Path(text)
     if not p.is_file():

@@ -86,6 +86,20 @@ class KHR2HVDriver:
     def demonstrations_measure(self, robot, task: str, trajectories) -> dict | None:
         return None
 
+    def generate_demonstrations(self, out, seed, only, families, check) -> int:
+        """Regenerate the shipped keyframed demonstrations (or the families) into ``out``
+        (:func:`robots.demonstrations.__main__.regenerate`); ``check``: compare, write nothing.
+        Returns the number of files that failed or differ.
+
+        Raises:
+            ValueError: ``only`` names a task without keyframes.
+        """
+        from ..demonstrations.__main__ import check_targets, regenerate
+
+        if not check:
+            check_targets(out, only, families)
+        return regenerate(out, seed, only, families, check, progress=True)
+
     def report_notes(self, cfg) -> list[str]:
         """How the humanoid's runs differ from the paper (``cfg``: an ExperimentConfig)."""
         return [

@@ -1,5 +1,6 @@
 """What the subcommands share: the parser class, the usage error and the few helpers that
-load the robot or a demonstration file (lazily: importing this module loads neither)."""
+load a robot (through the robot registry: the one a task or a file names) or a demonstration
+file (lazily: importing this module loads neither)."""
 
 from __future__ import annotations
 
@@ -50,14 +51,25 @@ def register_elsewhere(sub, name: str, module: str, help: str, load: bool) -> li
     return [s]
 
 
-def n_joints() -> int:
-    from ...khr2hv import PLANNING_JOINTS
+def driver(name: str | None = None):
+    """The registry's driver of robot ``name`` (None: the default robot); a bad name is a bad
+    argument."""
+    from ...exceptions import RobotError
+    from ...registry import registry
 
-    return len(PLANNING_JOINTS)
+    try:
+        return registry().driver(name)
+    except RobotError as e:
+        raise UsageError(str(e)) from None
 
 
-def check_config(q, flag: str) -> None:
-    n = n_joints()
+def n_joints(robot: str | None = None) -> int:
+    """The number of planning joints of robot ``robot`` (None: the default robot)."""
+    return len(driver(robot).planning_joints)
+
+
+def check_config(q, flag: str, robot: str | None = None) -> None:
+    n = n_joints(robot)
     if q is not None and len(q) != n:
         raise UsageError(f"{flag} needs {n} comma-separated joint angles [rad]; got {len(q)}")
 
@@ -82,12 +94,12 @@ def check_joint_limits(robot, demos, source: str) -> None:
             raise UsageError(f"{source}: {e} (mrrt demos check lists every problem)") from None
 
 
-def robot_and_evaluator():
-    from ...khr2hv import load
-    from ...sim import RolloutEvaluator
-
-    robot = load()
-    return robot, RolloutEvaluator(robot)
+def robot_and_evaluator(robot: str | None = None, task: str | None = None):
+    """Robot ``robot`` (None: the default robot), loaded by its driver, and the driver's
+    evaluator for ``task``."""
+    drv = driver(robot)
+    r = drv.load()
+    return r, drv.evaluator(r, task, None)
 
 
 def fmt_value(v) -> str:

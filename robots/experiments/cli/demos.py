@@ -6,22 +6,26 @@ import argparse
 from pathlib import Path
 
 from .. import cli_common as cc
-from .base import UsageError, load_demos, robot_and_evaluator
+from .base import UsageError, driver, load_demos, robot_and_evaluator
 
 
 def _demos_generate(args) -> int:
     import time
 
-    from ...demonstrations.__main__ import check_targets, regenerate
+    from ...exceptions import RobotError
 
+    drv = driver(args.robot)
+    out = args.out if args.out is not None else drv.demonstrations_dir
     if not args.check:
         try:
-            cc.demos_dir(str(args.out))  # the default too: the shipped folder of a checkout only
-            check_targets(args.out, args.only, args.families)
-        except (argparse.ArgumentTypeError, ValueError) as e:
+            cc.demos_dir(str(out))  # the default too: the shipped folder of a checkout only
+        except argparse.ArgumentTypeError as e:
             raise UsageError(str(e)) from None
     t0 = time.perf_counter()
-    failed = regenerate(args.out, args.seed, args.only, args.families, args.check, progress=True)
+    try:
+        failed = drv.generate_demonstrations(out, args.seed, args.only, args.families, args.check)
+    except (ValueError, RobotError) as e:
+        raise UsageError(str(e)) from None
     print(f"{time.perf_counter() - t0:.1f} s")
     return 1 if failed else 0
 
@@ -32,6 +36,8 @@ def _demos_check(args) -> int:
     from ...demonstrations.record import check
 
     demos = load_demos(args.file)
+    if driver(demos.robot).fixed_base:
+        return _demos_check_fixed(args, demos)
     want = args.end_support or demos.metadata.get("end_support")
     print(f"{args.file}: {demos!r}, joints {list(demos.joint_names)}: format ok")
     if want is None:
@@ -39,7 +45,7 @@ def _demos_check(args) -> int:
     else:
         src = "--end-support" if args.end_support else "the file's metadata"
         print(f"  end support: {want} (from {src})")
-    robot, ev = robot_and_evaluator()
+    robot, ev = robot_and_evaluator(demos.robot, demos.task)
     ok = True
     try:
         labels = demos.trajectory_labels()
@@ -65,6 +71,35 @@ def _demos_check(args) -> int:
     return 0 if ok else 1
 
 
+def _demos_check_fixed(args, demos) -> int:
+    """``mrrt demos check`` of a fixed-base robot's file: every transition judged by the
+    task's evaluator, and the known constraint's violation of each trajectory."""
+    if args.end_support is not None:
+        raise UsageError(f"--end-support: robot {demos.robot!r} has no feet (no support phase)")
+    drv = driver(demos.robot)
+    print(f"{args.file}: {demos!r}, robot {drv.name}, joints {list(demos.joint_names)}: "
+          "format ok")  # fmt: skip
+    robot, ev = robot_and_evaluator(drv.name, demos.task)
+    ok = True
+    try:
+        for label, traj in zip(demos.trajectory_labels(), demos.trajectories, strict=True):
+            res = ev.evaluate(traj[:-1], traj[1:])
+            bad = [(i, r) for i, r in enumerate(res.reasons) if r != "ok"]
+            line = f"  {label}: {len(res.reasons)} transitions, "
+            line += (f"{len(bad)} invalid (first: transition {bad[0][0]}, {bad[0][1]})" if bad
+                     else "all valid")  # fmt: skip
+            v = drv.demonstrations_measure(robot, demos.task, [traj])
+            if v is not None:
+                line += "; largest violation " + ", ".join(
+                    f"{k} {d['max']:.3g}" for k, d in v.items())  # fmt: skip
+            ok &= not bad
+            print(line)
+    finally:
+        ev.close()
+    print("check passed" if ok else "check FAILED")
+    return 0 if ok else 1
+
+
 def _demos_plot(args) -> int:
     import matplotlib
 
@@ -72,11 +107,14 @@ def _demos_plot(args) -> int:
     import matplotlib.pyplot as plt
 
     from ...demonstrations import plot_demonstrations
-    from ...khr2hv import load
 
     demos = load_demos(args.file)
+    drv = driver(demos.robot)
+    if drv.fixed_base:
+        raise UsageError(f"{args.file}: mrrt demos plot draws feet, CoM and the stability "
+                         f"margin; robot {drv.name!r} is fixed-base")  # fmt: skip
     out = args.output or Path(args.file).with_suffix(".png")
-    robot = load()
+    robot = drv.load()
     fig = plot_demonstrations(robot, demos, out)
     plt.close(fig)
     print(f"-> {out}")
@@ -88,10 +126,9 @@ def _demos_record(args) -> int:
     from ...demonstrations.generation import generate
     from ...demonstrations.spec import SpecError, load_spec
     from ...exceptions import RobotError
-    from ...khr2hv import PLANNING_JOINTS
 
     try:
-        spec = load_spec(args.spec, PLANNING_JOINTS)
+        spec = load_spec(args.spec, driver().planning_joints)
     except SpecError as e:
         raise UsageError(str(e)) from None
     seed = spec.seed if args.seed is None else args.seed
@@ -118,7 +155,12 @@ def _demos_import(args) -> int:
 
     try:
         demos = from_csv(
-            args.csv, args.dt, task=args.task, degrees=args.degrees, description=args.description
+            args.csv,
+            args.dt,
+            task=args.task,
+            degrees=args.degrees,
+            description=args.description,
+            robot=None if args.robot is None else driver(args.robot).name,
         )
     except DemonstrationFormatError as e:
         raise UsageError(str(e)) from None
@@ -131,8 +173,11 @@ def _demos_import(args) -> int:
 
 def register(sub) -> list:
     """Add the subcommand to ``sub``; returns its leaf parsers."""
-    from ...demonstrations.names import DATA_DIR
     from ...demonstrations.names import MOTION_NAMES as MOTIONS
+    from ...registry import registry
+
+    reg = registry()
+    tasks = sorted({*MOTIONS, *(t for n in reg.names for t in reg.driver(n).tasks)})
 
     d = sub.add_parser(
         "demos",
@@ -143,13 +188,17 @@ def register(sub) -> list:
     g = dsub.add_parser(
         "generate",
         help="regenerate the shipped demonstrations (or the families)",
-        description="Record every shipped task's demonstrations again (keyframes, leg IK, "
-        "servos in MuJoCo); a file that agrees to 1e-9 is left as it is.",
+        description="Record every shipped task's demonstrations of a robot again, as its "
+        "driver records them (keyframes and leg IK, or tool IK along strokes), through the "
+        "servos in MuJoCo, every transition judged; a file that agrees to 1e-9 is left as it is "
+        "(with --check: compared, nothing written).",
     )
-    g.add_argument("--out", type=cc.demos_dir, default=DATA_DIR, help="output folder "
-                   "(default: the shipped data, in a source checkout)")  # fmt: skip
+    g.add_argument("--robot", choices=reg.names, default=reg.default,
+                   help=f"whose demonstrations (default {reg.default})")  # fmt: skip
+    g.add_argument("--out", type=cc.demos_dir, help="output folder (default: the robot's "
+                   "shipped data, in a source checkout)")  # fmt: skip
     g.add_argument("--seed", type=cc.seed, default=0, help="perturbation seed (default 0)")
-    g.add_argument("--only", nargs="+", choices=sorted(MOTIONS), help="tasks to regenerate")
+    g.add_argument("--only", nargs="+", choices=tasks, help="tasks to regenerate")
     g.add_argument("--families", action="store_true", help="the demonstration families instead")
     g.add_argument("--check", action="store_true", help="compare with the files; write nothing")
     g.set_defaults(handler=_demos_generate)
@@ -191,13 +240,16 @@ def register(sub) -> list:
         "import",
         help="make a demonstration file from CSVs of joint angles",
         description="One CSV per trajectory (the first is the original): a header naming the "
-        "10 planning joints (any order) and optionally a `time` column [s] in equal steps.",
+        "robot's planning joints (any order) and optionally a `time` column [s] in equal steps.",
     )
     im.add_argument("csv", nargs="+", type=cc.existing_file, metavar="CSV", help="CSV files")
     im.add_argument("-o", "--output", type=cc.output_file, required=True, help="FILE.json")
     im.add_argument("--dt", type=cc.positive_float, help="sampling period [s] (default: from "
                     "the time column)")  # fmt: skip
     im.add_argument("--task", default="imported", help="task name (default 'imported')")
+    im.add_argument("--robot", choices=reg.names, default=None,
+                    help=f"the robot the angles are of (default {reg.default}); the header "
+                    "names its planning joints")  # fmt: skip
     im.add_argument("--degrees", action="store_true", help="the angles are in degrees")
     im.add_argument("--description", default="", help="free text kept in the metadata")
     im.add_argument("--end-support", choices=("double", "left", "right"),

@@ -8,14 +8,30 @@ import sys
 from pathlib import Path
 
 from .. import cli_common as cc
-from .base import UsageError, load_demos, n_joints, robot_and_evaluator
+from .base import UsageError, driver, load_demos, robot_and_evaluator
+
+
+def _csv_robot(path: Path) -> str:
+    """The registered robot whose planning joints a path CSV's header names."""
+    import csv
+
+    from ...registry import registry
+
+    reg = registry()
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as f:
+            header = next((r for r in csv.reader(f) if r), [])
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise UsageError(f"{str(path)!r}: cannot read CSV: {e}") from None
+    name = reg.robot_for_joints(c.strip() for c in header)
+    return reg.default if name is None else name  # the default's header check names the fault
 
 
 def _read_path(path: Path):
     """(vertices or None, trajectory or None, defaults) from a path JSON/CSV, a demonstration
-    file or an exported trajectory."""
+    file or an exported trajectory; ``defaults["robot"]``: the robot the file is of (its joint
+    names; a demonstration file's metadata; an exported trajectory: the default robot)."""
     from ...exceptions import RobotError
-    from ...khr2hv import PLANNING_JOINTS
     from ...path_file import FORMAT as PATH_FORMAT
     from ...path_file import PathFileError, parse_path, read_path_csv
     from ...sim import load_trajectory
@@ -32,8 +48,9 @@ def _read_path(path: Path):
                 raise UsageError(
                     f"{str(path)!r}: cannot read the exported trajectory: {e}"
                 ) from None
+        defaults["robot"] = _csv_robot(path)
         try:
-            return read_path_csv(path, PLANNING_JOINTS), None, defaults
+            return read_path_csv(path, driver(defaults["robot"]).planning_joints), None, defaults
         except PathFileError as e:
             raise UsageError(str(e)) from None
     try:
@@ -47,16 +64,26 @@ def _read_path(path: Path):
         except (RobotError, OSError, ValueError, KeyError, TypeError) as e:
             raise UsageError(f"{str(path)!r}: cannot read the exported trajectory: {e}") from None
     if fmt == "manifold-rrt.demonstrations":
-        return None, None, {"demos": load_demos(str(path))}
+        demos = load_demos(str(path))
+        return None, None, {"demos": demos, "robot": demos.robot, "task": demos.task}
     if fmt != PATH_FORMAT:
         raise UsageError(
             f"{str(path)!r}: format {fmt!r}; expected a path ({PATH_FORMAT!r}, from mrrt plan), "
             f"an exported trajectory ({TRAJ_FORMAT!r}) or demonstrations"
         )
+    from ...registry import registry
+
+    reg = registry()
+    names = doc.get("joint_names") if isinstance(doc.get("joint_names"), list) else []
+    robot = reg.robot_for_joints(n for n in names if isinstance(n, str))
+    robot = reg.default if robot is None else robot  # its joint names then name the fault
     try:
-        planned = parse_path(doc, str(path), joint_names=PLANNING_JOINTS)
+        planned = parse_path(doc, str(path), joint_names=driver(robot).planning_joints)
     except PathFileError as e:
         raise UsageError(str(e)) from None
+    defaults["robot"] = robot
+    if planned.task is not None:
+        defaults["task"] = planned.task
     for k in ("target", "stance", "end_support"):
         if getattr(planned, k) is not None:
             defaults[k] = getattr(planned, k)
@@ -74,6 +101,8 @@ def _execute(args) -> int:
     from ...sim.execution import fastest_target_step
 
     q, traj, defaults = _read_path(args.path)
+    drv = driver(defaults.pop("robot", None))
+    task = defaults.pop("task", None)
     failed = defaults.pop("planning_failed", None)
     if failed is not None and not args.anyway:
         print(f"{str(args.path)!r}: planning failed ({failed}); the path does not reach the "
@@ -89,7 +118,7 @@ def _execute(args) -> int:
         if demos.metadata.get("end_support"):
             defaults["end_support"] = demos.metadata["end_support"]
     if q is not None:
-        n = n_joints()
+        n = len(drv.planning_joints)
         if q.ndim != 2 or q.shape[1] != n or len(q) < 2 or not np.isfinite(q).all():
             raise UsageError(
                 f"{str(args.path)!r}: a path must be (T, {n}) finite joint angles, T >= 2; "
@@ -107,9 +136,11 @@ def _execute(args) -> int:
     except InvalidConfigurationError as e:
         raise UsageError(str(e)) from None
     target = args.target if args.target is not None else defaults.get("target")
+    if drv.fixed_base:
+        return _execute_fixed(args, drv, task, q, cfg, target, failed)
     stance = args.stance or defaults.get("stance", "r")
     end_support = args.end_support or defaults.get("end_support")
-    robot, ev = robot_and_evaluator()
+    robot, ev = robot_and_evaluator(drv.name, task)
     try:
         if traj is None:
             try:
@@ -169,6 +200,54 @@ def _execute(args) -> int:
             if p is not None:
                 print(f"-> {p}")
     return 0 if res.valid and failed is None else 1
+
+
+def _execute_fixed(args, drv, task, q, cfg, target, failed) -> int:
+    """``mrrt execute`` of a fixed-base robot's path: the driver's servo execution judged in
+    physics; the tracking error, the task-frame error and the task's known constraint along
+    the executed motion."""
+    import numpy as np
+
+    from ...exceptions import RobotError
+
+    floating = {"--stance": args.stance, "--end-support": args.end_support,
+                "--export": args.export, "--gif": args.gif, "--filmstrip": args.filmstrip}  # fmt: skip
+    given = [k for k, v in floating.items() if v is not None]
+    if given:
+        raise UsageError(f"{', '.join(given)}: a floating base's (feet, support phase, the "
+                         f"floating-base renderer); robot {drv.name!r} is fixed-base")  # fmt: skip
+    if q is None:
+        raise UsageError(f"{str(args.path)!r}: an exported trajectory is a floating base's")
+    if args.no_compensation:
+        print("(--no-compensation: a fixed-base robot's servos get no compensation anyway)")
+    robot, ev = robot_and_evaluator(drv.name, task)
+    try:
+        if failed is not None:
+            print(f"PLANNING FAILED ({failed}): playing the path anyway (--anyway)")
+        print(f"executing {len(q) - 1} segments on {drv.name} (speed fraction "
+              f"{cfg.speed_fraction}, hold {cfg.hold_time} s)")  # fmt: skip
+        aim = None if target is None else np.asarray(target, dtype=float)
+        try:
+            rec = drv.execute(robot, ev, q, cfg, task=task, stance=None, end_support=None,
+                              target=aim)  # fmt: skip
+        except RobotError as e:
+            raise UsageError(f"{str(args.path)!r}: {e}") from None
+    finally:
+        ev.close()
+    print(f"verdict: {'EXECUTES' if rec['executable'] else 'FAILS'} ({rec['exec_reason']})")
+    if failed is not None:
+        print(f"  but planning failed ({failed}): this motion does not reach the planned goal")
+    if rec["exec_failed_segment"] is not None:
+        print(f"  first failing segment: {rec['exec_failed_segment']} of {len(q) - 1}")
+    if rec.get("tracking_error_rad") is not None:
+        print(f"  largest servo tracking error: {rec['tracking_error_rad']:.4f} rad")
+    if rec["task_error_mm"] is not None:
+        print(f"  task-space error ({drv.task_frame}): {rec['task_error_mm']:.1f} mm "
+              f"(target {list(target)} m)")  # fmt: skip
+    for k, v in (rec.get("exec_violation") or {}).items():
+        print(f"  known constraint along the executed motion: {k} max {v['max']:.3g}, "
+              f"mean {v['mean']:.3g}")  # fmt: skip
+    return 0 if rec["executable"] and failed is None else 1
 
 
 def register(sub) -> list:

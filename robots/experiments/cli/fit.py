@@ -6,12 +6,13 @@ import math
 from pathlib import Path
 
 from .. import cli_common as cc
-from .base import FIT_FORMAT, UsageError, check_joint_limits, load_demos
+from .base import FIT_FORMAT, UsageError, check_joint_limits, driver, load_demos
 
 
 def _fit(args) -> int:
     from dataclasses import asdict
 
+    import numpy as np
     import torch
 
     import torchmanifold
@@ -20,7 +21,6 @@ def _fit(args) -> int:
     from torchmanifold.fit import MAX_TRAINING_POINTS
 
     from ...demonstrations import as_task
-    from ...khr2hv import load
     from ..cache import fit_summary
     from ..trial import sampling_box, task_stance
 
@@ -47,16 +47,23 @@ def _fit(args) -> int:
             f"most {MAX_TRAINING_POINTS:,}: pass --stride "
             f"{math.ceil(args.stride * n_points / MAX_TRAINING_POINTS)} to keep every k-th sample"
         )
-    robot = load()
+    drv = driver(demos.robot)
+    robot = drv.load()
     check_joint_limits(robot, demos, args.demos)
     trajs = [torch.tensor(t[:: args.stride], dtype=torch.float64) for t in demos.trajectories]
     print(
         f"training a {lsml.manifold_dim}-dimensional manifold on {len(trajs)} trajectories "
-        f"({sum(len(t) for t in trajs)} points) of {demos.task!r}"
+        f"({sum(len(t) for t in trajs)} points) of {demos.task!r} ({drv.name})"
     )
     model, rep = torchmanifold.fit_lsml(trajs, lsml, progress=True)
     dx = float(neighbour_step_size(model, trajs))
     lower, upper = sampling_box(demos.trajectories, robot, args.bound_margin, args.bound_floor)
+    start, goal = demos.start, demos.goal
+    queries = demos.metadata.get("queries")
+    if queries:  # the file's first planning query, as prepare_task takes it
+        start, goal = (robot.check(queries[0][k], f"queries[0].{k}") for k in ("start", "goal"))
+        lower = np.minimum(lower, np.minimum(start, goal))
+        upper = np.maximum(upper, np.maximum(start, goal))
     source = args.demos
     if Path(source).is_file():
         source = str(Path(source).resolve())
@@ -68,10 +75,11 @@ def _fit(args) -> int:
         "step_size": dx,
         "lower": lower.tolist(),
         "upper": upper.tolist(),
-        "start": demos.start.tolist(),
-        "goal": demos.goal.tolist(),
+        "start": np.asarray(start).tolist(),
+        "goal": np.asarray(goal).tolist(),
         "end_support": demos.metadata.get("end_support"),
-        "stance": task_stance(as_task(args.demos)),
+        "stance": None if drv.fixed_base else task_stance(as_task(args.demos)),
+        "robot": drv.name,
         "joint_names": list(demos.joint_names),
         "training": training,
         "lsml": asdict(lsml),

@@ -11,11 +11,24 @@ from .base import (
     UsageError,
     check_config,
     check_joint_limits,
+    driver,
     fmt_value,
     load_demos,
-    n_joints,
     robot_and_evaluator,
 )
+
+
+def _model_robot(model_path: Path) -> str | None:
+    """The robot a checkpoint's metadata names (``mrrt fit`` and the model cache write it), or
+    None."""
+    import torchmanifold
+    from torchmanifold import CheckpointError
+
+    try:
+        extra = torchmanifold.read_metadata(model_path).get("extra")
+    except CheckpointError as e:
+        raise UsageError(str(e)) from None
+    return extra.get("robot") if isinstance(extra, dict) else None
 
 
 def _setup_from_model(model_path: Path, demos_source: str | None, robot, args):
@@ -35,11 +48,12 @@ def _setup_from_model(model_path: Path, demos_source: str | None, robot, args):
     except CheckpointError as e:
         raise UsageError(str(e)) from None
     extra = meta.get("extra") if isinstance(meta.get("extra"), dict) else {}
-    if model.ambient_dim != n_joints():
+    if model.ambient_dim != robot.dim:
         raise UsageError(
             f"{str(model_path)!r} lives in {model.ambient_dim} dimensions, not the "
-            f"{n_joints()} planning joints"
+            f"{robot.dim} planning joints"
         )
+    drv = driver(getattr(args, "robot_name", None))
     if demos_source is None and extra.get("format") == FIT_FORMAT:
         setup = TaskSetup(
             task=extra["task"],
@@ -52,7 +66,8 @@ def _setup_from_model(model_path: Path, demos_source: str | None, robot, args):
             upper=extra["upper"],
             end_support=extra.get("end_support"),
             training=extra.get("training", {}),
-            stance=extra.get("stance", "r"),
+            stance=None if drv.fixed_base else extra.get("stance", "r"),
+            robot=drv.name,
         )
         return setup, model
     if demos_source is None:
@@ -73,7 +88,8 @@ def _setup_from_model(model_path: Path, demos_source: str | None, robot, args):
         lower=lower,
         upper=upper,
         end_support=demos.metadata.get("end_support"),
-        stance=task_stance(as_task(demos_source)),
+        stance=None if drv.fixed_base else task_stance(as_task(demos_source)),
+        robot=drv.name,
     )
     return setup, model
 
@@ -105,12 +121,25 @@ def _plan(args) -> int:
 
     import torchmanifold
 
+    from ...exceptions import RobotError
     from ...path_file import PlannedPath, write_path, write_path_csv
     from ...task_goals import TaskGoalConfig, solve_task_goal
     from ..trial import PlannerSettings, prepare_task, run_trial, sampling_box
 
-    check_config(args.start, "--start")
-    check_config(args.goal, "--goal")
+    demos = None if args.demos is None else load_demos(args.demos)  # before any training
+    name = demos.robot if demos is not None else _model_robot(args.model)
+    if demos is not None and args.model is not None:
+        other = _model_robot(args.model)
+        if other is not None and other != demos.robot:
+            raise UsageError(f"--model is a manifold of robot {other!r}, --demos of "
+                             f"{demos.robot!r}")  # fmt: skip
+    drv = driver(name)
+    args.robot_name = drv.name
+    check_config(args.start, "--start", drv.name)
+    check_config(args.goal, "--goal", drv.name)
+    if drv.fixed_base and (args.stance or args.end_support or args.target_yaw is not None):
+        raise UsageError(f"--stance, --end-support and --target-yaw are a floating base's; "
+                         f"robot {drv.name!r} is fixed-base")  # fmt: skip
     if args.output is None and args.csv is None:
         print("(no -o/--csv given: the path is printed as metrics only, not written)")
     try:
@@ -121,8 +150,8 @@ def _plan(args) -> int:
         )
     except Exception as e:  # RobotError: a value out of range
         raise UsageError(str(e)) from None
-    demos = None if args.demos is None else load_demos(args.demos)  # before any training
-    robot, ev = robot_and_evaluator()
+    task = demos.task if demos is not None else None
+    robot, ev = robot_and_evaluator(drv.name, task)
     try:
         if demos is not None:
             check_joint_limits(robot, demos, args.demos)
@@ -144,7 +173,19 @@ def _plan(args) -> int:
             setup = dataclasses.replace(setup, start=args.start)
         goal = np.asarray(setup.goal if args.goal is None else args.goal, dtype=float)
         target = None
-        if args.target is not None:
+        if args.target is not None and drv.fixed_base:
+            target = list(args.target)
+            near = (np.concatenate(demos.trajectories) if demos is not None
+                    else np.array([setup.start, setup.goal]))  # fmt: skip
+            try:
+                goal = drv.solve_target(robot, setup.task, np.asarray(target), near)
+            except RobotError as e:
+                print(f"task-space goal {target} m ({drv.task_frame}): {e}")
+                return 1
+            err = np.linalg.norm(np.asarray(drv.task_point(robot, goal, None)) - target)
+            print(f"task-space goal {target} m ({drv.task_frame}): solved by IK, error "
+                  f"{1e3 * err:.2f} mm")  # fmt: skip
+        elif args.target is not None:
             target = list(args.target)
             res = solve_task_goal(
                 robot,
@@ -175,8 +216,11 @@ def _plan(args) -> int:
         "n_projection_failures", "goal_distance", "planning_time_s", "evaluator_time_s",
     )  # fmt: skip
     metrics = {k: rec[k] for k in metric_keys if k in rec}
-    print(f"{planner} on {setup.task!r}: {rec['status']}: {rec['stop_reason']}")
+    print(f"{planner} on {setup.task!r} ({setup.robot}): {rec['status']}: {rec['stop_reason']}")
     print("  " + ", ".join(f"{k} {fmt_value(v)}" for k, v in metrics.items()))
+    if rec.get("violation"):  # a task with a known constraint: measured, never planned on
+        print("  known constraint along the path: " + ", ".join(
+            f"{k} max {v['max']:.3g} mean {v['mean']:.3g}" for k, v in rec["violation"].items()))
     if rec["invalid_reasons"]:
         print(f"  invalid expansions: {rec['invalid_reasons']}")
     planned = PlannedPath(
@@ -239,9 +283,12 @@ def register(sub) -> list:
     pp = sub.add_parser(
         "plan",
         help="plan a path with cRRT or mRRT",
-        description="Plan from the start to a goal. The goal is a configuration (--goal), a "
-        "task-space target of the swing foot (--target), or the demonstration's last point "
-        "(default). Writes the path as JSON (-o) and/or CSV (--csv); exit 1 if no path.",
+        description="Plan from the start to a goal on the robot the demonstrations (or the "
+        "model) name. The goal is a configuration (--goal), a task-space target of the robot's "
+        "task frame (--target: a swing foot relative to the stance foot, solved on the "
+        "manifold; a fixed-base robot's tool site, solved by IK at the task's tool orientation), or "
+        "the demonstration's last point (a file with planning queries: its first query's; "
+        "default). Writes the path as JSON (-o) and/or CSV (--csv); exit 1 if no path.",
     )
     src = pp.add_argument_group("the manifold")
     src.add_argument("--model", type=cc.existing_file, help="MODEL.safetensors from mrrt fit")
@@ -249,14 +296,15 @@ def register(sub) -> list:
     src.add_argument("--cache", type=cc.output_dir, default=Path("results/models"),
                      help="model cache for --demos (default results/models)")  # fmt: skip
     ends = pp.add_argument_group("start and goal")
-    ends.add_argument("--start", type=cc.finite_vector, metavar="Q1,...,Q10",
+    ends.add_argument("--start", type=cc.finite_vector, metavar="Q1,...,QD",
                       help="start configuration [rad] (default: the demonstration's first)")  # fmt: skip
     gg = ends.add_mutually_exclusive_group()
-    gg.add_argument("--goal", type=cc.finite_vector, metavar="Q1,...,Q10",
+    gg.add_argument("--goal", type=cc.finite_vector, metavar="Q1,...,QD",
                     help="goal configuration [rad] (default: the demonstration's last)")  # fmt: skip
     gg.add_argument("--target", type=cc.finite_vector, metavar="X,Y,Z",
-                    help="swing-sole target relative to the stance sole [m]; the goal is "
-                    "solved for on the manifold")  # fmt: skip
+                    help="task-frame target [m]: the swing sole relative to the stance sole "
+                    "(solved for on the manifold), or a fixed-base robot's tool site (world "
+                    "frame, solved by IK)")  # fmt: skip
     ends.add_argument("--target-yaw", type=cc.finite_float,
                       help="swing-sole yaw for --target [rad]")  # fmt: skip
     ends.add_argument("--stance", choices=("l", "r"), help="stance foot (default: the task's)")

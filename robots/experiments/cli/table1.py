@@ -11,9 +11,11 @@ from .base import Parser, UsageError, load_demos
 
 
 def _task_source(text: str) -> str:
-    """A --tasks entry: a shipped task's name or a demonstration file's path."""
-    from ...demonstrations.names import MOTION_NAMES as MOTIONS
+    """A --tasks entry: a shipped task's name (any registered robot's) or a demonstration
+    file's path."""
+    from ...registry import registry
 
+    MOTIONS = registry().shipped_tasks()
     if text in MOTIONS:
         return text
     p = Path(text)
@@ -27,11 +29,12 @@ def _task_source(text: str) -> str:
 
 
 def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
-    from ...demonstrations.names import MOTION_NAMES as MOTIONS
     from ...demonstrations.names import PAPER_TASKS
+    from ...registry import registry
 
-    with_paper = [t for t in sorted(MOTIONS) if t in PAPER_TASKS]
-    without = [t for t in sorted(MOTIONS) if t not in with_paper]
+    shipped = registry().shipped_tasks()  # {task: robot}
+    with_paper = [t for t in sorted(shipped) if t in PAPER_TASKS]
+    without = [f"{t} ({shipped[t]})" for t in sorted(shipped) if t not in with_paper]
     p.add_argument(
         "--quick", action="store_true", help="a quick look: 2 trials, 800 iterations per run"
     )
@@ -44,7 +47,8 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
         type=_task_source,
         metavar="TASK",
         help=f"shipped tasks ({', '.join(with_paper)} with the paper's values; "
-        f"{', '.join(without)} without) or demonstration files (default step kick backstep)",
+        f"{', '.join(without)} without; each planned on its robot) or demonstration files "
+        "(default step kick backstep)",
     )
     p.add_argument(
         "--planners",
@@ -149,7 +153,7 @@ def register(sub) -> list:
     t = sub.add_parser(
         "table1",
         help="reproduce the paper's Table 1 (cRRT vs mRRT)",
-        description="Reproduce Table 1 of Havoutis & Ramamoorthy: cRRT vs mRRT on the KHR-2HV.",
+        description="Reproduce Table 1 of Havoutis & Ramamoorthy: cRRT vs mRRT, each task planned on the robot its demonstrations name (robots/data/robots.toml).",
     )
     _add_table1_arguments(t)
     t.set_defaults(handler=_table1)
