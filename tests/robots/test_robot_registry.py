@@ -136,3 +136,41 @@ def test_robot_spec_of_a_fixed_base_robot_needs_no_feet_nor_imu():
         RobotSpec(SCENE_XML, drv.planning_joints, gyro="gyro", max_speed=1.0)
     with pytest.raises(InvalidConfigurationError, match="needs \\['left'"):
         RobotSpec(SCENE_XML, drv.planning_joints, root_body="base", max_speed=1.0)
+
+
+FAST_FIT = ["--n-iter", "5", "--n-restarts", "1", "--n-centres", "20", "--stride", "3"]
+
+
+def test_arm_through_the_cli_fit_plan_to_a_tool_target_and_execute(tmp_path, capsys):
+    """`mrrt fit carry`, `mrrt plan --model --target X,Y,Z` (tool IK), `mrrt execute`: the same
+    commands as the humanoid's, on the robot the demonstrations name."""
+    from robots.arm import load
+    from robots.arm.tasks import CARRY
+    from robots.experiments.cli import main
+    from robots.path_file import read_path
+
+    model, path = tmp_path / "carry.safetensors", tmp_path / "carry.json"
+    assert main(["fit", "carry", "-o", str(model), *FAST_FIT]) == 0
+    assert read_metadata(model)["extra"]["robot"] == "arm"
+    target = CARRY.plane_point(load(), (0.0, -0.17))  # the first query's goal, on the plane
+    tgt = ",".join(f"{v:.6f}" for v in target)
+    code = main(["plan", "--model", str(model), "--target", tgt, "-o", str(path),
+                 "--max-iterations", "400"])  # fmt: skip
+    out = capsys.readouterr().out
+    assert code == 0 and "solved by IK" in out and "tilt_deg" in out, out
+    planned = read_path(path)
+    assert planned.joint_names == registry().driver("arm").planning_joints
+    assert planned.stance is None and planned.target == tuple(float(v) for v in tgt.split(","))
+    assert main(["execute", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "verdict: EXECUTES" in out and "task-space error" in out and "tilt_deg max" in out
+    assert main(["execute", str(path), "--stance", "r"]) == 2  # no feet: a bad argument
+    assert "fixed-base" in capsys.readouterr().err
+
+
+def test_demos_check_of_an_arm_file_judges_every_transition(capsys):
+    from robots.experiments.cli import main
+
+    assert main(["demos", "check", "wipe"]) == 0
+    out = capsys.readouterr().out
+    assert "robot arm" in out and out.count("all valid") == 4 and "height_mm" in out
