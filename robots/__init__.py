@@ -1,4 +1,5 @@
-"""robots: robot-agnostic MuJoCo simulation (robots.sim), the KHR-2HV humanoid (robots.khr2hv),
+"""robots: robot-agnostic MuJoCo simulation (robots.sim), the robot registry (robots.registry:
+a robot is data), the KHR-2HV humanoid (robots.khr2hv), the 7-DoF arm (robots.arm),
 rendering, demonstrations and the Table 1 experiments.
 
 Names are imported on first use (PEP 562), so that ``mrrt --help`` loads neither torch nor
@@ -48,13 +49,15 @@ _NAMES = {
     "solve_task_goal": "task_goals",
     "UnreachableGoalError": "task_goals",
     "UnstableGoalError": "task_goals",
+    "RobotDriver": "registry",
+    "RobotRegistry": "registry",
     "RobotError": "exceptions",
     "InvalidConfigurationError": "exceptions",
     "RenderError": "exceptions",
 }
 _SUBMODULES = (
-    "demonstrations", "exceptions", "experiments", "khr2hv", "render", "runner", "sim",
-    "task_goals",
+    "demonstrations", "exceptions", "experiments", "khr2hv", "arm", "render", "runner", "sim",
+    "task_goals", "registry",
 )  # fmt: skip
 
 __all__ = list(_NAMES)

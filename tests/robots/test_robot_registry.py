@@ -174,3 +174,29 @@ def test_demos_check_of_an_arm_file_judges_every_transition(capsys):
     assert main(["demos", "check", "wipe"]) == 0
     out = capsys.readouterr().out
     assert "robot arm" in out and out.count("all valid") == 4 and "height_mm" in out
+
+
+def test_table_has_violation_rows_only_for_tasks_with_a_known_constraint():
+    """The report's violation rows: largest and mean along paths, the demonstrations' own in the
+    label, the ratio to them and the executed motion's; none for the humanoid's tasks."""
+    from robots.experiments.report import table_markdown
+
+    def rec(task, planner, vmax, vmean, ex, trial=0):
+        return {"task": task, "planner": planner, "trial": trial, "success": True,
+                "path_length": 3, "n_samples": 10, "tree_size": 5, "n_invalid": 1,
+                "smoothness": 0.01, "planning_time_s": 0.5, "executable": True,
+                "task_error_mm": 0.2, "violation": {"tilt_deg": {"max": vmax, "mean": vmean}},
+                "exec_violation": {"tilt_deg": {"max": ex, "mean": ex / 2}}}  # fmt: skip
+
+    records = [rec("carry", "cRRT", 30.0, 10.0, 25.0), rec("carry", "mRRT", 0.06, 0.01, 0.05),
+               rec("carry", "mRRT", 0.03, 0.02, 0.04, 1)]  # fmt: skip
+    setups = {"carry": {"demo_violation": {"tilt_deg": {"max": 0.005, "mean": 0.002}}}}
+    table = table_markdown(records, ("carry",), ("cRRT", "mRRT"), setups)
+    rows = {r.split(" | ")[0][2:]: r.split(" | ")[1:] for r in table.splitlines()}
+    assert rows["Largest tilt [deg] along paths (demonstrations: carry 0.005)"] == ["30", "0.06 |"]
+    assert rows["Mean tilt [deg] along paths (demonstrations: carry 0.002)"] == ["10", "0.015 |"]
+    assert rows["Largest tilt [deg] / the demonstrations' largest"] == ["6e+03", "12 |"]
+    assert rows["Largest tilt [deg] along executed motions"] == ["25", "0.05 |"]
+    for r in records:
+        del r["violation"], r["exec_violation"]
+    assert "tilt" not in table_markdown(records, ("carry",), ("cRRT", "mRRT"), setups)

@@ -216,7 +216,7 @@ def _plan(args) -> int:
         "n_projection_failures", "goal_distance", "planning_time_s", "evaluator_time_s",
     )  # fmt: skip
     metrics = {k: rec[k] for k in metric_keys if k in rec}
-    print(f"{planner} on {setup.task!r} ({setup.robot}): {rec['status']}: {rec['stop_reason']}")
+    print(f"{planner} on {setup.task!r}: {rec['status']}: {rec['stop_reason']} ({setup.robot})")
     print("  " + ", ".join(f"{k} {fmt_value(v)}" for k, v in metrics.items()))
     if rec.get("violation"):  # a task with a known constraint: measured, never planned on
         print("  known constraint along the path: " + ", ".join(
