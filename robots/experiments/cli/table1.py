@@ -32,9 +32,13 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
     from ...demonstrations.names import PAPER_TASKS
     from ...registry import registry
 
-    shipped = registry().shipped_tasks()  # {task: robot}
+    reg = registry()
+    shipped = reg.shipped_tasks()  # {task: robot}
     with_paper = [t for t in sorted(shipped) if t in PAPER_TASKS]
-    without = [f"{t} ({shipped[t]})" for t in sorted(shipped) if t not in with_paper]
+    without = [t for t in sorted(shipped) if t not in with_paper and shipped[t] == reg.default]
+    others = {r: [t for t in sorted(shipped) if shipped[t] == r] for r in reg.names}
+    on_others = "; ".join(f"{r}: {', '.join(ts)}" for r, ts in others.items()
+                          if ts and r != reg.default)  # fmt: skip
     p.add_argument(
         "--quick", action="store_true", help="a quick look: 2 trials, 800 iterations per run"
     )
@@ -47,8 +51,8 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
         type=_task_source,
         metavar="TASK",
         help=f"shipped tasks ({', '.join(with_paper)} with the paper's values; "
-        f"{', '.join(without)} without; each planned on its robot) or demonstration files "
-        "(default step kick backstep)",
+        f"{', '.join(without)} without; other robots' tasks, {on_others}; each planned on "
+        "its robot) or demonstration files (default step kick backstep)",
     )
     p.add_argument(
         "--planners",
