@@ -274,14 +274,31 @@ def render_executions(
     return made
 
 
+MEASURES = ("violation", "exec_violation")
+"""Record fields {quantity: {"max", "mean"}} that the CSV spreads over columns
+``<field>_<quantity>_<max|mean>``."""
+
+
+def _csv_row(r: dict) -> dict:
+    out = {k: v for k, v in r.items()
+           if k not in ("path", "invalid_reasons", "goal", "settings", *MEASURES)}  # fmt: skip
+    for m in MEASURES:
+        for q, d in (r.get(m) or {}).items():
+            out.update({f"{m}_{q}_{stat}": v for stat, v in d.items()})
+    return out
+
+
 def trials_csv(records: list[dict]) -> str:
-    """One row per trial: every scalar field, ``invalid_reasons`` as JSON (no path)."""
-    fields = [k for k in records[0] if k not in ("path", "invalid_reasons", "goal", "settings")]
+    """One row per trial: every scalar field (the columns of every record, in first-seen
+    order; empty where a record lacks one), the violation measures spread over columns,
+    ``invalid_reasons`` as JSON (no path)."""
+    rows = [_csv_row(r) for r in records]
+    fields = list(dict.fromkeys(k for row in rows for k in row))
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=fields + ["invalid_reasons"], lineterminator="\n")
     w.writeheader()
-    for r in records:
-        w.writerow({**{k: r.get(k) for k in fields},
+    for r, row in zip(records, rows, strict=True):
+        w.writerow({**{k: row.get(k) for k in fields},
                     "invalid_reasons": json.dumps(r["invalid_reasons"])})  # fmt: skip
     return buf.getvalue()
 

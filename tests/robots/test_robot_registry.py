@@ -179,7 +179,7 @@ def test_demos_check_of_an_arm_file_judges_every_transition(capsys):
 def test_table_has_violation_rows_only_for_tasks_with_a_known_constraint():
     """The report's violation rows: largest and mean along paths, the demonstrations' own in the
     label, the ratio to them and the executed motion's; none for the humanoid's tasks."""
-    from robots.experiments.report import table_markdown
+    from robots.experiments.report import table_markdown, trials_csv
 
     def rec(task, planner, vmax, vmean, ex, trial=0):
         return {"task": task, "planner": planner, "trial": trial, "success": True,
@@ -197,6 +197,10 @@ def test_table_has_violation_rows_only_for_tasks_with_a_known_constraint():
     assert rows["Mean tilt [deg] along paths (demonstrations: carry 0.002)"] == ["10", "0.015 |"]
     assert rows["Largest tilt [deg] / the demonstrations' largest"] == ["6e+03", "12 |"]
     assert rows["Largest tilt [deg] along executed motions"] == ["25", "0.05 |"]
+    for r in records:
+        r["invalid_reasons"] = {}
+    header = trials_csv(records).splitlines()[0].split(",")
+    assert {"violation_tilt_deg_max", "exec_violation_tilt_deg_mean"} <= set(header)
     for r in records:
         del r["violation"], r["exec_violation"]
     assert "tilt" not in table_markdown(records, ("carry",), ("cRRT", "mRRT"), setups)
