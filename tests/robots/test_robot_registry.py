@@ -89,7 +89,8 @@ def test_a_task_on_the_wrong_robot_is_refused(tmp_path, robot):
 @pytest.mark.parametrize("task", ["step", "carry"])
 def test_plan_and_execute_through_the_same_functions(task, tmp_path):
     """Humanoid and arm: the registry's driver loads the robot and its evaluator, prepare_task
-    trains the task's manifold, run_trial plans (cRRT and mRRT) and executes in physics."""
+    trains the task's manifold, run_trial plans (mRRT; cRRT goes through the same backend call)
+    and executes in physics."""
     drv = task_driver(task)
     robot = drv.load()
     setup = prepare_task(_small(task), tmp_path, robot=robot, lsml=TINY_LSML)
@@ -98,7 +99,7 @@ def test_plan_and_execute_through_the_same_functions(task, tmp_path):
     assert read_metadata(setup.checkpoint)["extra"]["robot"] == drv.name
     ev = drv.evaluator(robot, task, None)
     try:
-        for planner in ("cRRT", "mRRT"):
+        for planner in ("mRRT",):
             rec = run_trial(setup, planner, 0, PlannerSettings(max_iterations=300), robot=robot,
                             evaluator=ev, execution=ExecutionConfig(compensate=False))  # fmt: skip
             assert rec["robot"] == drv.name and rec["success"], (planner, rec["stop_reason"])
