@@ -42,6 +42,8 @@ class RobotDriver(Protocol):
         task_frame: what a task-space target is the position of (for reports and --help).
         tasks: the shipped tasks Table 1 plans by default.
         demonstrations_dir: the folder of the shipped ``<task>.json`` files.
+        execution_note: how its paths are executed and the end error measured (a sentence
+            for reports).
     """
 
     name: str
@@ -51,6 +53,7 @@ class RobotDriver(Protocol):
     task_frame: str
     tasks: tuple[str, ...]
     demonstrations_dir: Path
+    execution_note: str
 
     def load(self) -> Any:
         """The robot model handle (``dim``, ``planning_joints``, ``planning_lower/upper``,

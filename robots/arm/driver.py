@@ -19,7 +19,8 @@ _DATA = Path(__file__).resolve().parents[1] / "data" / "arm"
 
 @dataclass(frozen=True)
 class ArmDriver:
-    """The arm's driver. Attributes as in :class:`robots.registry.RobotDriver`."""
+    """The arm's driver. Attributes as in :class:`robots.registry.RobotDriver`;
+    ``execution_note``: how its paths are executed, for reports."""
 
     name: str = "arm"
     description: str = "a Panda-like 7-DoF arm on a table with a box obstacle (MuJoCo)"
@@ -28,6 +29,12 @@ class ArmDriver:
     task_frame: str = "the tool site's position in the world frame [m]"
     tasks: tuple[str, ...] = ("carry", "wipe")
     demonstrations_dir: Path = field(default=_DATA)
+    execution_note: str = (
+        "The arm's (`robots.arm.execution.execute`): each segment timed from the joints' speed "
+        "limits, the servo targets interpolated at every physics step, contacts and speed "
+        "limits judged throughout, then a final hold; the end error is the tool site against "
+        "where the goal configuration puts it."
+    )
 
     def load(self):
         from .robot import load

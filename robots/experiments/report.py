@@ -396,12 +396,13 @@ def _findings(records: list[dict], cfg: ExperimentConfig) -> list[str]:
             "(see benchmarks/bench_planners.py).",
         ]
     if any("executable" in r for r in records):
+        from ..registry import registry
+
+        reg = registry()
+        robots = dict.fromkeys(r.get("robot") for r in records)
         out += ["", "- Continuous execution (rows the paper does not have): every successful path "
-                "was played from a static start as one motion (`robots.sim.execute`, "
-                "`ExecutionConfig` defaults: each segment timed from the servo speed limit, no "
-                "re-placement between segments, judged over the whole motion by the evaluator's "
-                "thresholds, then a final hold). The end error is the physical swing-sole position "
-                "against where the goal configuration puts it, in the stance frame."]  # fmt: skip
+                "was played from a static start as one motion. "
+                + " ".join(reg.driver(n).execution_note for n in robots)]  # fmt: skip
         for p in cfg.planners:
             bad = [r for r in records if r["planner"] == p and r["success"] and not r["executable"]]
             if bad:
@@ -444,7 +445,7 @@ def _report_text(results, cfg, table, rel, strips) -> str:
     drivers = [reg.driver(n) for n in dict.fromkeys(
         s.get("robot") for s in results["setups"].values())]  # fmt: skip
     lines = [
-        f"# Table 1: {' versus '.join(planners)} on {' and '.join(d.description for d in drivers)}",
+        f"# Table 1 reproduction: {' versus '.join(planners)} on {' and '.join(d.description for d in drivers)}",
         "",
         f"{cfg.trials} seeded trials per task and planner; machine: {platform.processor() or platform.machine()}, "
         f"{results.get('runner', {}).get('workers', cfg.workers)} workers; total time {results['total_time_s'] / 60:.1f} min "

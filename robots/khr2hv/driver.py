@@ -18,7 +18,8 @@ _DATA = Path(__file__).resolve().parents[1] / "data" / "demonstrations"
 
 @dataclass(frozen=True)
 class KHR2HVDriver:
-    """The humanoid's driver. Attributes as in :class:`robots.registry.RobotDriver`."""
+    """The humanoid's driver. Attributes as in :class:`robots.registry.RobotDriver`;
+    ``execution_note``: how its paths are executed, for reports."""
 
     name: str = "khr2hv"
     description: str = "the KHR-2HV humanoid (MuJoCo), 10 leg joints planned"
@@ -27,6 +28,12 @@ class KHR2HVDriver:
     task_frame: str = "the swing sole's centre relative to the stance sole [m]"
     tasks: tuple[str, ...] = ("step", "kick", "backstep")
     demonstrations_dir: Path = field(default=_DATA)
+    execution_note: str = (
+        "The humanoid's (`robots.sim.execute`, `ExecutionConfig` defaults): each segment timed "
+        "from the servo speed limit, no re-placement between segments, judged over the whole "
+        "motion by the evaluator's thresholds, then a final hold; the end error is the physical "
+        "swing-sole position against where the goal configuration puts it, in the stance frame."
+    )
 
     def load(self):
         from .robot import load
