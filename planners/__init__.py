@@ -2,7 +2,7 @@
 
 from .base import TreePlanner
 from .config import ManifoldRRTConfig, RRTConfig
-from .connect import BidirectionalPlanner, ManifoldRRTConnect, RRTConnect, Tree
+from .connect import BidirectionalPlanner, ManifoldRRTConnect, RRTConnect
 from .evaluation import (
     EvaluationResult,
     Evaluator,
@@ -13,13 +13,16 @@ from .evaluation import (
     evaluate_guarded,
 )
 from .exceptions import InvalidConfigError, InvalidProblemError, PlannerError
+from .extend import Counters, Extender, Extension, Step
 from .goals import ConfigurationGoal, Goal
 from .manifold_rrt import ManifoldRRT
 from .metrics import smoothness_nrmse
+from .nearest import ChordKDIndex, KDTree, LinearIndex, NearestIndex, VectorKDIndex
 from .plotting import plot_tree
 from .problem import PlanningProblem
 from .result import PlanMetrics, PlanResult, PlanStatus
 from .rrt import RRT
+from .shortcut import ShortcutReport, shortcut_path
 from .space import (
     CompiledLSMLSpace,
     ManifoldSpace,
@@ -31,6 +34,17 @@ from .space import (
 )
 from .step_size import neighbour_step_size
 from .stream import RandomStream, RecordedStream
+from .termination import (
+    AllOf,
+    AnyOf,
+    IterationLimit,
+    Progress,
+    SampleLimit,
+    SolutionFound,
+    Termination,
+    TimeLimit,
+)
+from .tree import Tree
 
 __all__ = [
     "PlanningProblem",
@@ -53,6 +67,23 @@ __all__ = [
     "ManifoldRRTConnect",
     "BidirectionalPlanner",
     "Tree",
+    "Extender",
+    "Extension",
+    "Step",
+    "Counters",
+    "NearestIndex",
+    "LinearIndex",
+    "VectorKDIndex",
+    "ChordKDIndex",
+    "KDTree",
+    "Termination",
+    "Progress",
+    "IterationLimit",
+    "SampleLimit",
+    "TimeLimit",
+    "SolutionFound",
+    "AnyOf",
+    "AllOf",
     "TreePlanner",
     "PlanResult",
     "PlanMetrics",
@@ -65,6 +96,8 @@ __all__ = [
     "TimeoutEvaluator",
     "evaluate_guarded",
     "smoothness_nrmse",
+    "shortcut_path",
+    "ShortcutReport",
     "neighbour_step_size",
     "plot_tree",
     "PlannerError",

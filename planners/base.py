@@ -1,10 +1,15 @@
-"""The tree-planner loop shared by cRRT and mRRT: sample, nearest, steer, evaluate, add, stop."""
+"""The tree-planner loop shared by cRRT and mRRT: sample, target, extend, goal test, stop.
+
+The loop is built from parts (as in OMPL): a :class:`~planners.Tree` with its nearest-vertex
+index, the :class:`~planners.extend.Extender` step, a :class:`~planners.termination.Termination`
+condition, and the goal connection (:class:`_Connection`). :class:`TreePlanner` only orders
+them; :class:`~planners.RRT` and :class:`~planners.ManifoldRRT` choose the space.
+"""
 
 from __future__ import annotations
 
 import math
 import time
-from collections import Counter
 
 import numpy as np
 import torch
@@ -12,11 +17,14 @@ import torch
 from .config import RRTConfig
 from .evaluation import Evaluator, evaluate_guarded
 from .exceptions import InvalidConfigError, InvalidProblemError
+from .extend import Counters, Extender
 from .metrics import smoothness_nrmse
 from .problem import PlanningProblem
 from .result import PlanMetrics, PlanResult, PlanStatus
-from .space import Space
+from .space import INDEX_KINDS, Space
 from .stream import RandomStream
+from .termination import Progress, Termination, from_config
+from .tree import Tree
 
 
 class TreePlanner:
@@ -28,9 +36,9 @@ class TreePlanner:
 
     Each iteration: a random point (the goal's :meth:`~planners.Goal.sample` with probability
     ``goal_bias``, else :meth:`_random_point`); the space's target for it (mRRT projects it);
-    the space's nearest vertex and a step toward the target; the evaluation of the expansion;
-    the goal test of a new vertex. The loop works on float64 NumPy arrays; the evaluator and
-    the goal get copies, so they can never change the tree.
+    one :meth:`~planners.extend.Extender.extend` of the tree toward the target (its nearest
+    vertex, a step, the evaluation); the goal test of a new vertex. The loop works on float64
+    NumPy arrays; the evaluator and the goal get copies, so they can never change the tree.
 
     How a path ends: a vertex that passes the goal test is connected to the goal's own
     configuration (:meth:`planners.Goal.configuration`, where the goal has one) by steps of
@@ -42,8 +50,12 @@ class TreePlanner:
     ``DEGENERATE_RTOL`` steps where the tree had already reached it. ``PlanResult.end`` says
     how the path ended.
 
-    Subclasses set ``self.space`` before calling ``__init__`` and may override
-    :meth:`_random_point`.
+    Where the evaluator has ``check_state(q: (D,) tensor) -> str`` ("ok" or why not), the
+    start and the goal's configuration are checked first: a run with a bad one returns
+    ``invalid_start`` / ``invalid_goal`` without growing a tree.
+
+    Subclasses pass their space to ``__init__`` (or implement :meth:`_make_space`) and may
+    override :meth:`_random_point`.
 
     Args:
         problem: the problem.
@@ -51,6 +63,7 @@ class TreePlanner:
         config: the settings.
         stream: the random stream; default ``RandomStream(config.seed)``. Pass a
             :class:`~planners.RecordedStream` to replay another run's numbers.
+        space: the space to grow in (default: :meth:`_make_space`).
     """
 
     name = "tree"
@@ -62,6 +75,7 @@ class TreePlanner:
         evaluator: Evaluator,
         config: RRTConfig,
         stream: RandomStream | None = None,
+        space: Space | None = None,
     ) -> None:
         if not isinstance(problem, PlanningProblem):
             raise InvalidProblemError(
@@ -78,6 +92,12 @@ class TreePlanner:
             )
         if stream is not None and not isinstance(stream, RandomStream):
             raise InvalidConfigError(f"stream must be a RandomStream; got {type(stream).__name__}")
+        if space is not None and not isinstance(space, Space):
+            raise InvalidConfigError(f"space must be a Space; got {type(space).__name__}")
+        if config.nearest_index not in INDEX_KINDS:
+            raise InvalidConfigError(
+                f"nearest_index must be one of {INDEX_KINDS}; got {config.nearest_index!r}"
+            )
         self.problem = problem
         self.evaluator = evaluator
         self.config = config
@@ -85,7 +105,12 @@ class TreePlanner:
         self._lower = problem.lower.numpy()
         self._span = (problem.upper - problem.lower).numpy()
         self._upper = problem.upper.numpy()
+        self.space = self._make_space() if space is None else space
         self.clear()
+
+    def _make_space(self) -> Space:
+        """The default space of this planner (subclasses that take no ``space`` implement it)."""
+        raise InvalidConfigError(f"{type(self).__name__} needs a space")
 
     def clear(self) -> None:
         """Restart the random stream: the next :meth:`solve` repeats the first exactly."""
@@ -95,152 +120,222 @@ class TreePlanner:
         """A uniform point (D,) in the problem's box."""
         return self._lower + self.stream.uniform(self.problem.dim) * self._span
 
-    def solve(self) -> PlanResult:
-        """Grow the tree until the goal is reached or a budget runs out.
+    def _tiny(self) -> float:
+        """A step shorter than this (largest coordinate change) is no step."""
+        return DEGENERATE_RTOL * min(self.config.step_size, float(self._span.max()))
+
+    def _tree(self, root: np.ndarray, toward_root: bool = False) -> Tree:
+        """A tree rooted at ``root`` (D,) with this planner's nearest-vertex index."""
+        return Tree(root, toward_root, self.space.index(self.config.nearest_index))
+
+    def _extender(self, counters: Counters, land_on_target: bool) -> Extender:
+        return Extender(
+            self.space,
+            self.evaluator,
+            self.problem.goal,
+            self._lower,
+            self._upper,
+            self.config.step_size,
+            self._tiny(),
+            counters,
+            land_on_target,
+        )
+
+    def _termination(self, termination: Termination | None) -> Termination:
+        if termination is None:
+            return from_config(self.config)
+        if not isinstance(termination, Termination):
+            raise InvalidConfigError(
+                f"termination must be a Termination; got {type(termination).__name__}"
+            )
+        return termination
+
+    def _check_ends(self) -> tuple[PlanStatus, str] | None:
+        """The evaluator's ``check_state`` verdict on start and goal configuration, if any."""
+        check = getattr(self.evaluator, "check_state", None)
+        if not callable(check):
+            return None
+        ends = [(PlanStatus.INVALID_START, "start", self.problem.start.numpy())]
+        gq = self.problem.goal.configuration()
+        if gq is not None:
+            ends.append((PlanStatus.INVALID_GOAL, "goal", gq))
+        for status, label, q in ends:
+            try:
+                why = str(check(torch.from_numpy(np.array(q, dtype=np.float64))))
+            except Exception as e:  # noqa: BLE001  (user code: its fault is the verdict)
+                why = f"check_state raised {type(e).__name__}: {e}"
+            if why != "ok":
+                return status, f"{label}: {why}"
+        return None
+
+    def _refused(self, status: PlanStatus, reason: str, t0: float) -> PlanResult:
+        """The result of a run refused before it began (an invalid start or goal)."""
+        start = self.problem.start.clone()
+        metrics = PlanMetrics(
+            path_length=1,
+            n_samples=0,
+            tree_size=1,
+            n_invalid=0,
+            smoothness=0.0,
+            iterations=0,
+            n_projection_failures=0,
+            n_degenerate=0,
+            wall_time_s=time.perf_counter() - t0,
+            evaluator_time_s=0.0,
+        )
+        from collections import Counter
+
+        return PlanResult(
+            status=status,
+            path=start[None],
+            vertices=start[None].clone(),
+            parents=torch.tensor([-1]),
+            goal_distance=float("nan"),
+            metrics=metrics,
+            invalid_reasons=Counter({reason: 1}),
+            planner=self.name,
+        )
+
+    def solve(
+        self, termination: Termination | None = None, approximate: bool = False
+    ) -> PlanResult:
+        """Grow the tree until the goal is reached or the termination condition holds.
+
+        Args:
+            termination: when to stop (default: the config's budgets, :func:`from_config`).
+            approximate: report an unsuccessful run that got closer to the goal than the
+                start as ``approximate_solution`` (the budget that ended it in
+                ``result.stopped_by``) instead of by that budget's status.
 
         Returns:
             A :class:`PlanResult`; ``status`` says whether the goal was reached.
         """
-        cfg, p, space, goal = self.config, self.problem, self.space, self.problem.goal
+        p, space, goal = self.problem, self.space, self.problem.goal
         t0 = time.perf_counter()
-        tol, dx, bias = goal.tolerance, cfg.step_size, cfg.goal_bias
-        tiny = DEGENERATE_RTOL * min(dx, float(self._span.max()))  # a step of 1e9 is no scale
-        deadline = None if cfg.max_time_s is None else t0 + cfg.max_time_s
-        cap = 256
-        verts = np.empty((cap, p.dim))
-        parents: list[int] = [-1]
-        verts[0] = p.start.numpy()
-        n = 1
-        start = verts[0].copy()  # the goal's own copy
+        term = self._termination(termination)
+        refused = self._check_ends()
+        if refused is not None:
+            return self._refused(*refused, t0)
+        tol, dx, bias = goal.tolerance, self.config.step_size, self.config.goal_bias
+        tiny = self._tiny()
+        tree = self._tree(p.start.numpy())
+        counts = Counters()
+        extender = self._extender(counts, land_on_target=False)
+        start = tree.vertices[0].copy()  # the goal's own copy
         best, best_lb = 0, goal.lower_bound(start, space)
-        n_samples = n_invalid = n_proj_fail = n_degen = iters = 0
         n_conn = n_conn_fail = 0
-        eval_time = 0.0
-        reasons: Counter = Counter()
         lower, upper = self._lower, self._upper
         goal_q = goal.configuration()
-        status = PlanStatus.ITERATION_LIMIT
+        progress = Progress(started=t0)
+        status = None
         end = "not reached"
 
         def arrive(i: int, arrived_by=None) -> bool:
             """Connect vertex i (added by the evaluation ``arrived_by``, None for the start) to
             the goal configuration; True (the path ends there) or False (the connection is
             dropped and counted)."""
-            nonlocal verts, cap, n, best, end, n_samples, n_invalid, eval_time
-            nonlocal n_conn, n_conn_fail
+            nonlocal best, end, n_conn, n_conn_fail
             if goal_q is None:  # a goal region without a configuration: the vertex is the end
                 best, end = i, "within tolerance"
                 return True
             n_conn += 1
-            conn = _Connection(self, verts[i], goal_q, dx, tiny)
+            conn = _Connection(self, tree.vertices[i], goal_q, dx, tiny)
             ok = conn.run(lower, upper, arrived_by)
-            n_samples += conn.n_evaluated
-            eval_time += conn.seconds
+            counts.n_samples += conn.n_evaluated
+            counts.eval_time += conn.seconds
             if not ok:
                 n_conn_fail += 1
                 end = "connection failed"
                 if conn.judged_invalid:
-                    n_invalid += 1
-                reasons[f"goal connection: {conn.reason}"] += 1
+                    counts.n_invalid += 1
+                counts.reasons[f"goal connection: {conn.reason}"] += 1
                 return False
             parent = i
             for q in conn.vertices:
-                if n == cap:
-                    cap *= 2
-                    verts = np.concatenate([verts, np.empty_like(verts)])
-                verts[n] = q
-                parents.append(parent)
-                parent = n
-                n += 1
+                parent = tree.add(q, parent)
             best, end = parent, "connected"
             return True
 
         if best_lb <= tol and goal.distance(start, space) <= tol and goal.accept(start):
             if arrive(0):
                 status = PlanStatus.SUCCESS
-        while status is not PlanStatus.SUCCESS and iters < cfg.max_iterations:
-            if cfg.max_samples is not None and n_samples >= cfg.max_samples:
-                status = PlanStatus.SAMPLE_LIMIT
+        stream, random_point, target_of = self.stream, self._random_point, space.target
+        screen_rtol = 1 + SCREEN_RTOL
+        while status is None:
+            progress.n_samples = counts.n_samples
+            status = term.check(progress)
+            if status is not None:
                 break
-            if deadline is not None and time.perf_counter() > deadline:
-                status = PlanStatus.TIME_LIMIT
-                break
-            iters += 1
-            if self.stream.random() < bias:
-                q_rand = np.asarray(goal.sample(self.stream), dtype=np.float64)
+            progress.iterations += 1
+            if stream.random() < bias:
+                q_rand = np.asarray(goal.sample(stream), dtype=np.float64)
             else:
-                q_rand = self._random_point()
-            target = space.target(q_rand)
+                q_rand = random_point()
+            target = target_of(q_rand)
             if target is None:
-                n_proj_fail += 1
+                counts.n_projection_failures += 1
                 continue
-            nodes = verts[:n]
-            near = space.nearest(target, nodes)
-            q_new = space.steer(near, nodes, target, dx)
-            q_near = verts[near.index]
-            if float(np.abs(q_new - q_near).max()) <= tiny:
-                n_degen += 1
+            step = extender.extend(tree, target)
+            if step.index < 0:
                 continue
-            n_samples += 1
-            if bool(((q_new < lower) | (q_new > upper)).any()):
-                n_invalid += 1
-                reasons["outside bounds"] += 1
-                continue
-            ev = evaluate_guarded(  # copies: the evaluator cannot write into the tree
-                self.evaluator,
-                torch.from_numpy(q_near[None].copy()),
-                torch.from_numpy(q_new[None].copy()),
-            )
-            eval_time += ev.seconds
-            if not bool(ev.valid[0]):
-                n_invalid += 1
-                reasons[ev.reasons[0]] += 1
-                continue
-            if n == cap:
-                cap *= 2
-                verts = np.concatenate([verts, np.empty_like(verts)])
-            verts[n] = q_new
-            parents.append(near.index)
-            n += 1
-            qg = q_new.copy()  # the goal's own copy
+            qg = tree.vertices[step.index].copy()  # the goal's own copy
             # the bound itself only where its estimate may beat the best or meet the tolerance
-            if goal.screen(qg, space) <= max(best_lb, tol) * (1 + SCREEN_RTOL):
+            if goal.screen(qg, space) <= max(best_lb, tol) * screen_rtol:
                 lb = goal.lower_bound(qg, space)
                 if lb < best_lb:
-                    best, best_lb = n - 1, lb
+                    best, best_lb = step.index, lb
                 if lb <= tol and goal.distance(qg, space) <= tol and goal.accept(qg):
-                    if arrive(n - 1, ev):
+                    if arrive(step.index, step.evaluation):
                         status = PlanStatus.SUCCESS
-        path_idx = [best]
-        while parents[path_idx[-1]] >= 0:
-            path_idx.append(parents[path_idx[-1]])
-        vertices = torch.from_numpy(verts[:n].copy())
-        path = vertices[torch.tensor(path_idx[::-1])]
+        stopped_by = None
+        if status is not PlanStatus.SUCCESS and approximate and best != 0:
+            status, stopped_by = PlanStatus.APPROXIMATE_SOLUTION, status
+        path_idx = tree.path_to_root(best)[::-1]
+        vertices = torch.from_numpy(tree.vertices.copy())
+        path = vertices[torch.tensor(path_idx)]
         metrics = PlanMetrics(
             path_length=len(path),
-            n_samples=n_samples,
-            tree_size=n,
-            n_invalid=n_invalid,
+            n_samples=counts.n_samples,
+            tree_size=len(tree),
+            n_invalid=counts.n_invalid,
             smoothness=smoothness_nrmse(path),
-            iterations=iters,
-            n_projection_failures=n_proj_fail,
-            n_degenerate=n_degen,
+            iterations=progress.iterations,
+            n_projection_failures=counts.n_projection_failures,
+            n_degenerate=counts.n_degenerate,
             wall_time_s=time.perf_counter() - t0,
-            evaluator_time_s=eval_time,
+            evaluator_time_s=counts.eval_time,
             n_connections=n_conn,
             n_connection_failures=n_conn_fail,
         )
-        return PlanResult(
-            status=status,
-            path=path,
-            vertices=vertices,
-            parents=torch.tensor(parents, dtype=torch.long),
-            goal_distance=goal.distance(verts[best].copy(), space),
-            metrics=metrics,
-            invalid_reasons=reasons,
-            planner=self.name,
-            end=end,
+        return self._finish(
+            PlanResult(
+                status=status,
+                path=path,
+                vertices=vertices,
+                parents=torch.tensor(tree.parents, dtype=torch.long),
+                goal_distance=goal.distance(tree.vertices[best].copy(), space),
+                metrics=metrics,
+                invalid_reasons=counts.reasons,
+                planner=self.name,
+                end=end,
+                stopped_by=stopped_by,
+            )
         )
+
+    def _finish(self, result: PlanResult) -> PlanResult:
+        """Shortcut a found path where ``config.shortcut`` asks for it: ``path`` and the path
+        metrics become the shortcut path's, ``result.shortcut`` holds both (the tree stays as
+        grown; the shortcut's evaluations are not samples of the plan)."""
+        if self.config.shortcut <= 0 or not result.success or len(result.path) < 3:
+            return result
+        from .shortcut import shortcut_path
+
+        path, report = shortcut_path(self, result.path.numpy(), self.config.shortcut)
+        result.path = torch.from_numpy(path)
+        result.metrics.path_length = report.path_length_after
+        result.metrics.smoothness = report.smoothness_after
+        result.shortcut = report
+        return result
 
 
 class _Connection:

@@ -11,71 +11,26 @@ from __future__ import annotations
 
 import math
 import time
-from collections import Counter
-from enum import Enum
 
 import numpy as np
 import torch
 
-from .base import DEGENERATE_RTOL, _Connection
+from .base import _Connection
 from .evaluation import evaluate_guarded
 from .exceptions import InvalidProblemError
+from .extend import Counters, Extender, Extension, Step
 from .manifold_rrt import ManifoldRRT
 from .metrics import smoothness_nrmse
 from .result import PlanMetrics, PlanResult, PlanStatus
 from .rrt import RRT
+from .termination import Progress, Termination
+from .tree import Tree
+
+__all__ = ["BidirectionalPlanner", "Extension", "ManifoldRRTConnect", "RRTConnect", "Tree"]
 
 MAX_STEP_FACTOR = _Connection.MAX_STEP_FACTOR
 """A CONNECT step may take at most ``MAX_STEP_FACTOR * ceil(d / dx) + 1`` extensions for a
 first distance d (the goal connection's own bound, :class:`planners.base._Connection`)."""
-
-
-class Tree:
-    """A tree of configurations: a growing vertex buffer, parents and paths to the root.
-
-    Args:
-        root: (D,) the root configuration.
-        toward_root: whether the robot moves toward the root along this tree's edges (the
-            goal tree): then an edge is judged child -> parent, else parent -> child.
-    """
-
-    def __init__(self, root: np.ndarray, toward_root: bool) -> None:
-        self._verts = np.empty((256, len(root)))
-        self._verts[0] = root
-        self.parents: list[int] = [-1]
-        self.toward_root = toward_root
-
-    def __len__(self) -> int:
-        return len(self.parents)
-
-    @property
-    def vertices(self) -> np.ndarray:
-        """(V, D) the vertices in insertion order (a view of the buffer: do not write)."""
-        return self._verts[: len(self.parents)]
-
-    def add(self, q: np.ndarray, parent: int) -> int:
-        """Append q (D,) as a child of vertex ``parent``; returns its index."""
-        n = len(self.parents)
-        if n == len(self._verts):
-            self._verts = np.concatenate([self._verts, np.empty_like(self._verts)])
-        self._verts[n] = q
-        self.parents.append(parent)
-        return n
-
-    def path_to_root(self, i: int) -> list[int]:
-        """Vertex indices from i to the root, both included."""
-        out = [i]
-        while self.parents[out[-1]] >= 0:
-            out.append(self.parents[out[-1]])
-        return out
-
-
-class Extension(str, Enum):
-    """The outcome of one :meth:`BidirectionalPlanner._extend` (OMPL's GrowState)."""
-
-    TRAPPED = "trapped"
-    ADVANCED = "advanced"
-    REACHED = "reached"
 
 
 class BidirectionalPlanner:
@@ -104,120 +59,80 @@ class BidirectionalPlanner:
             )
         return np.asarray(goal_q, dtype=np.float64)
 
-    def _extend(self, tree: Tree, target: np.ndarray, stats: dict) -> tuple[Extension, int]:
-        """One step of ``tree`` toward ``target`` (D,), judged in the tree's direction.
-
-        Returns:
-            The outcome and the index of the new vertex (-1 when trapped).
-        """
-        space, dx = self.space, self.config.step_size
-        nodes = tree.vertices
-        near = space.nearest(target, nodes)
-        reached = near.distance <= dx
-        stats["distance"] = near.distance
-        q_near = nodes[near.index]
-        q_new = target.copy() if reached else space.steer(near, nodes, target, dx)
-        if float(np.abs(q_new - q_near).max()) <= stats["tiny"]:
-            stats["n_degenerate"] += 1
-            return Extension.TRAPPED, -1
-        stats["n_samples"] += 1
-        if bool(((q_new < self._lower) | (q_new > self._upper)).any()):
-            stats["n_invalid"] += 1
-            stats["reasons"]["outside bounds"] += 1
-            return Extension.TRAPPED, -1
-        a, b = (q_new, q_near) if tree.toward_root else (q_near, q_new)
-        ev = evaluate_guarded(  # copies: the evaluator cannot write into the tree
-            self.evaluator, torch.from_numpy(a[None].copy()), torch.from_numpy(b[None].copy())
-        )
-        stats["eval_time"] += ev.seconds
-        if not bool(ev.valid[0]):
-            stats["n_invalid"] += 1
-            stats["reasons"][ev.reasons[0]] += 1
-            return Extension.TRAPPED, -1
-        if tree.toward_root and near.index == 0:  # this edge arrives at the goal
-            why = self.problem.goal.check_arrival(ev.result)
-            if why != "ok":
-                stats["n_invalid"] += 1
-                stats["reasons"][f"goal arrival: {why}"] += 1
-                return Extension.TRAPPED, -1
-        i = tree.add(q_new, near.index)
-        return (Extension.REACHED if reached else Extension.ADVANCED), i
-
-    def _connect(self, tree: Tree, target: np.ndarray, stats: dict) -> tuple[Extension, int]:
+    def _connect(
+        self, extender: Extender, tree: Tree, target: np.ndarray, term: Termination, progress
+    ) -> Step:
         """Extend ``tree`` toward ``target`` until trapped or reached (the CONNECT step).
 
         A connection that needs more than ``MAX_STEP_FACTOR * ceil(d / dx) + 1`` steps for a
         first distance d is not converging and counts as trapped, as does one that meets the
-        sample or time budget."""
-        dx, deadline, steps, max_steps = self.config.step_size, stats["deadline"], 0, None
+        termination condition (a sample or time budget)."""
+        dx, steps, max_steps = self.config.step_size, 0, None
+        counts = extender.counters
         while True:
-            if self._out_of_samples(stats) or (
-                deadline is not None and time.perf_counter() > deadline
-            ):
-                return Extension.TRAPPED, -1
-            state, i = self._extend(tree, target, stats)
+            progress.n_samples = counts.n_samples
+            if term.check(progress) is not None:
+                return Step(Extension.TRAPPED)
+            step = extender.extend(tree, target)
             if max_steps is None:
-                max_steps = MAX_STEP_FACTOR * math.ceil(stats["distance"] / dx) + 1
+                max_steps = MAX_STEP_FACTOR * math.ceil(step.distance / dx) + 1
             steps += 1
-            if state is not Extension.ADVANCED or steps >= max_steps:
-                return (Extension.TRAPPED, -1) if state is Extension.ADVANCED else (state, i)
+            if step.state is not Extension.ADVANCED or steps >= max_steps:
+                return Step(Extension.TRAPPED) if step.state is Extension.ADVANCED else step
 
-    def _out_of_samples(self, stats: dict) -> bool:
-        cap = self.config.max_samples
-        return cap is not None and stats["n_samples"] >= cap
+    def solve(
+        self, termination: Termination | None = None, approximate: bool = False
+    ) -> PlanResult:
+        """Grow both trees until they join or the termination condition holds.
 
-    def solve(self) -> PlanResult:
-        """Grow both trees until they join or a budget runs out.
+        Args:
+            termination: when to stop (default: the config's budgets).
+            approximate: report an unsuccessful run whose start tree got closer to the goal
+                than the start as ``approximate_solution`` (see :meth:`TreePlanner.solve`).
 
         Returns:
             A :class:`PlanResult`; ``status`` says whether the goal was reached.
         """
-        cfg, p, space, goal = self.config, self.problem, self.space, self.problem.goal
+        p, space, goal = self.problem, self.space, self.problem.goal
         t0 = time.perf_counter()
         goal_q = self._check_goal()
-        deadline = None if cfg.max_time_s is None else t0 + cfg.max_time_s
-        start_tree = Tree(p.start.numpy().copy(), toward_root=False)
-        goal_tree = Tree(goal_q.copy(), toward_root=True)
-        stats = {
-            "tiny": DEGENERATE_RTOL * min(cfg.step_size, float(self._span.max())),
-            "n_samples": 0,
-            "n_invalid": 0,
-            "n_degenerate": 0,
-            "eval_time": 0.0,
-            "reasons": Counter(),
-            "deadline": deadline,
-            "distance": 0.0,
-        }
-        n_proj_fail = iters = 0
-        status = PlanStatus.ITERATION_LIMIT
+        term = self._termination(termination)
+        refused = self._check_ends()
+        if refused is not None:
+            return self._refused(*refused, t0)
+        start_tree = self._tree(p.start.numpy().copy(), toward_root=False)
+        goal_tree = self._tree(goal_q.copy(), toward_root=True)
+        counts = Counters()
+        extender = self._extender(counts, land_on_target=True)
+        progress = Progress(started=t0)
+        status = None
         joint = None  # (start-tree index, goal-tree index) of the meeting vertex
-        if float(np.abs(goal_q - start_tree.vertices[0]).max()) <= stats["tiny"]:
-            joint = self._join_at_start(start_tree, stats)
+        if float(np.abs(goal_q - start_tree.vertices[0]).max()) <= self._tiny():
+            joint = self._join_at_start(start_tree, counts)
             if joint is not None:
                 status = PlanStatus.SUCCESS
         trees = (start_tree, goal_tree)
-        while joint is None and iters < cfg.max_iterations:
-            if self._out_of_samples(stats):
-                status = PlanStatus.SAMPLE_LIMIT
+        while joint is None:
+            progress.n_samples = counts.n_samples
+            status = term.check(progress)
+            if status is not None:
                 break
-            if deadline is not None and time.perf_counter() > deadline:
-                status = PlanStatus.TIME_LIMIT
-                break
-            iters += 1
             target = space.target(self._random_point())
             if target is None:
-                n_proj_fail += 1
+                counts.n_projection_failures += 1
             else:
                 a, b = trees
-                state, i = self._extend(a, target, stats)
-                if state is not Extension.TRAPPED:
-                    q_new = a.vertices[i].copy()
-                    state_b, j = self._connect(b, q_new, stats)
-                    if state_b is Extension.REACHED:
+                step = extender.extend(a, target)
+                if step.state is not Extension.TRAPPED:
+                    q_new = a.vertices[step.index].copy()
+                    reply = self._connect(extender, b, q_new, term, progress)
+                    if reply.state is Extension.REACHED:
+                        i, j = step.index, reply.index
                         joint = (i, j) if a is start_tree else (j, i)
                         status = PlanStatus.SUCCESS
-                        break
+            progress.iterations += 1
             trees = trees[::-1]
+        stopped_by = None
         if joint is not None:
             s_idx, g_idx = joint
             head = start_tree.vertices[start_tree.path_to_root(s_idx)[::-1]]
@@ -228,47 +143,51 @@ class BidirectionalPlanner:
             best = self._closest(start_tree)
             path_np = start_tree.vertices[start_tree.path_to_root(best)[::-1]]
             end, gdist = "not reached", goal.distance(path_np[-1].copy(), space)
+            if approximate and best != 0:
+                status, stopped_by = PlanStatus.APPROXIMATE_SOLUTION, status
         ns = len(start_tree)
         vertices = torch.from_numpy(np.concatenate([start_tree.vertices, goal_tree.vertices]))
         parents = start_tree.parents + [k + ns if k >= 0 else -1 for k in goal_tree.parents]
         path = torch.from_numpy(path_np.copy())
         metrics = PlanMetrics(
             path_length=len(path),
-            n_samples=stats["n_samples"],
+            n_samples=counts.n_samples,
             tree_size=len(vertices),
-            n_invalid=stats["n_invalid"],
+            n_invalid=counts.n_invalid,
             smoothness=smoothness_nrmse(path),
-            iterations=iters,
-            n_projection_failures=n_proj_fail,
-            n_degenerate=stats["n_degenerate"],
+            iterations=progress.iterations,
+            n_projection_failures=counts.n_projection_failures,
+            n_degenerate=counts.n_degenerate,
             wall_time_s=time.perf_counter() - t0,
-            evaluator_time_s=stats["eval_time"],
+            evaluator_time_s=counts.eval_time,
         )
-        return PlanResult(
-            status=status,
-            path=path,
-            vertices=vertices,
-            parents=torch.tensor(parents, dtype=torch.long),
-            goal_distance=gdist,
-            metrics=metrics,
-            invalid_reasons=stats["reasons"],
-            planner=self.name,
-            end=end,
+        return self._finish(
+            PlanResult(
+                status=status,
+                path=path,
+                vertices=vertices,
+                parents=torch.tensor(parents, dtype=torch.long),
+                goal_distance=gdist,
+                metrics=metrics,
+                invalid_reasons=counts.reasons,
+                planner=self.name,
+                end=end,
+                stopped_by=stopped_by,
+            )
         )
 
-    def _join_at_start(self, start_tree: Tree, stats: dict) -> tuple[int, int] | None:
+    def _join_at_start(self, start_tree: Tree, counts: Counters) -> tuple[int, int] | None:
         """The start is the goal: one hold evaluated (start to itself) must be valid and pass
         the arrival check; the path is the start alone."""
         q = start_tree.vertices[0]
-        stats["n_samples"] += 1
+        counts.n_samples += 1
         ev = evaluate_guarded(
             self.evaluator, torch.from_numpy(q[None].copy()), torch.from_numpy(q[None].copy())
         )
-        stats["eval_time"] += ev.seconds
+        counts.eval_time += ev.seconds
         why = ev.reasons[0] if not bool(ev.valid[0]) else self.problem.goal.check_arrival(ev.result)
         if why != "ok":
-            stats["n_invalid"] += 1
-            stats["reasons"][f"goal arrival: {why}"] += 1
+            counts.invalid(f"goal arrival: {why}")
             return None
         return 0, 0
 
@@ -287,12 +206,13 @@ class RRTConnect(BidirectionalPlanner, RRT):
         evaluator: judges each expansion in the direction of motion.
         config: step size, budgets, weights, norm, seed (``goal_bias`` unused).
         stream: the random stream (default: seeded by ``config.seed``).
+        space: the space (default: cRRT's).
     """
 
     name = "cRRT-Connect"
 
-    def __init__(self, problem, evaluator, config=None, stream=None):
-        super().__init__(problem, evaluator, config, stream)
+    def __init__(self, problem, evaluator, config=None, stream=None, space=None):
+        super().__init__(problem, evaluator, config, stream, space)
         self._check_goal()
 
 

@@ -68,7 +68,7 @@ class ManifoldRRT(TreePlanner):
         elif not isinstance(space, ManifoldSpace):
             raise InvalidConfigError(f"space must be a ManifoldSpace; got {type(space).__name__}")
         self.model = model
-        self.space = space
+        super().__init__(problem, evaluator, cfg, stream, space)
         ends = [("start", problem.start.numpy())]
         gq = problem.goal.configuration()
         if gq is not None:
@@ -83,7 +83,6 @@ class ManifoldRRT(TreePlanner):
                     f"{name} is {dist:.4g} from the learned manifold, more than the allowed "
                     f"{limit:.4g} (manifold_tolerance); mRRT needs start and goal on the manifold"
                 )
-        super().__init__(problem, evaluator, cfg, stream)
         if cfg.sampling == "manifold":
             self._anchors = space.anchors
             noise = cfg.sampling_noise

@@ -10,12 +10,23 @@ import torch
 
 
 class PlanStatus(str, Enum):
-    """How a planning run ended."""
+    """How a planning run ended.
+
+    ``success``: the path reaches the goal. ``iteration_limit``, ``sample_limit``,
+    ``time_limit`` (the timeout): that budget ran out first. ``approximate_solution``: a
+    budget ran out (``PlanResult.stopped_by`` says which) and the path ends at the vertex
+    closest to the goal, closer than the start (only where the solve was asked for
+    approximate solutions). ``invalid_start`` / ``invalid_goal``: the evaluator's state check
+    refused the start or the goal configuration, and no tree was grown.
+    """
 
     SUCCESS = "success"
     ITERATION_LIMIT = "iteration_limit"
     SAMPLE_LIMIT = "sample_limit"
     TIME_LIMIT = "time_limit"
+    APPROXIMATE_SOLUTION = "approximate_solution"
+    INVALID_START = "invalid_start"
+    INVALID_GOAL = "invalid_goal"
 
 
 @dataclass
@@ -87,6 +98,8 @@ class PlanResult:
     invalid_reasons: Counter = field(default_factory=Counter)
     planner: str = ""
     end: str = "not reached"
+    stopped_by: PlanStatus | None = None
+    shortcut: object | None = None
 
     @property
     def success(self) -> bool:
@@ -100,11 +113,15 @@ class PlanResult:
         m = self.metrics
         if self.success:
             return f"reached the goal after {m.iterations} iterations"
+        if self.status in (PlanStatus.INVALID_START, PlanStatus.INVALID_GOAL):
+            why = "; ".join(self.invalid_reasons) or "refused"
+            return f"not started: the {self.status.value.split('_')[1]} is invalid ({why})"
+        status = self.stopped_by if self.stopped_by is not None else self.status
         ended = {
             PlanStatus.ITERATION_LIMIT: f"the iteration limit ({m.iterations})",
             PlanStatus.SAMPLE_LIMIT: f"the sample limit ({m.n_samples})",
             PlanStatus.TIME_LIMIT: "the time limit",  # no timing: records stay reproducible
-        }.get(self.status, str(self.status))
+        }.get(status, str(status))
         if m.tree_size > 1:
             return (
                 f"stopped at {ended} with {m.tree_size} vertices, {self.goal_distance:.4g} from "

@@ -9,7 +9,7 @@ from .base import TreePlanner
 from .config import RRTConfig
 from .evaluation import Evaluator
 from .problem import PlanningProblem
-from .space import VectorSpace
+from .space import Space, VectorSpace
 from .stream import RandomStream
 
 
@@ -27,6 +27,7 @@ class RRT(TreePlanner):
         evaluator: judges each expansion (q_near -> q_new).
         config: step size, goal bias, budgets, weights, seed.
         stream: the random stream (default: seeded by ``config.seed``).
+        space: the space (default: ``VectorSpace(config.weights or 1, config.norm)``).
     """
 
     name = "cRRT"
@@ -37,12 +38,14 @@ class RRT(TreePlanner):
         evaluator: Evaluator,
         config: RRTConfig | None = None,
         stream: RandomStream | None = None,
+        space: Space | None = None,
     ):
-        cfg = config or RRTConfig()
-        w = np.ones(problem.dim) if cfg.weights is None else np.asarray(cfg.weights, float)
-        if len(w) == problem.dim:
-            self.space = VectorSpace(w, cfg.norm)
-        super().__init__(problem, evaluator, cfg, stream)
+        super().__init__(problem, evaluator, config or RRTConfig(), stream, space)
+
+    def _make_space(self) -> VectorSpace:
+        cfg = self.config
+        w = np.ones(self.problem.dim) if cfg.weights is None else np.asarray(cfg.weights, float)
+        return VectorSpace(w, cfg.norm)
 
     def distance(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         """Weighted L1 (or, with ``norm=2``, Euclidean) metric: (N, D), (N, D) or (D,) -> (N,)."""

@@ -15,6 +15,9 @@ import numpy as np
 import torch
 
 from .exceptions import InvalidConfigError
+from .nearest import ChordKDIndex, LinearIndex, NearestIndex, VectorKDIndex, torch_settle
+
+INDEX_KINDS = ("kdtree", "linear")
 
 
 @dataclass
@@ -62,6 +65,12 @@ class Space(ABC):
     def target(self, q_rand: np.ndarray) -> np.ndarray | None:
         """The point to grow toward from a random point; None discards the iteration."""
         return q_rand
+
+    def index(self, kind: str = "kdtree") -> NearestIndex:
+        """A nearest-vertex index of one growing vertex set (:mod:`planners.nearest`):
+        "linear" (the reference, :meth:`nearest` itself) or "kdtree" (sublinear where this
+        space has one, with the same answers; else the linear one)."""
+        return LinearIndex(self)
 
 
 class VectorSpace(Space):
@@ -137,12 +146,15 @@ class VectorSpace(Space):
             near = np.flatnonzero(d <= lo + margin)  # every vertex that may be least in torch
         if len(near) == 0:  # the screen overflowed (coordinates near 1e154): settle all in torch
             near = np.arange(len(nodes))
-        if len(near) == 1:
-            i = int(near[0])
-            return Nearest(i, self.distance(nodes[i], query))
-        exact = self.distances_torch(torch.from_numpy(nodes[near]), torch.from_numpy(query))
-        k = int(exact.argmin())
-        return Nearest(int(near[k]), float(exact[k]))
+        return self.settle(query, nodes, near)
+
+    def settle(self, query: np.ndarray, nodes: np.ndarray, near: np.ndarray) -> Nearest:
+        """The first vertex of least torch distance to ``query`` (D,) among the rows ``near``
+        (K,) (ascending indices into ``nodes`` (N, D))."""
+        return torch_settle(self, query, nodes, near)
+
+    def index(self, kind="kdtree"):
+        return VectorKDIndex(self) if kind == "kdtree" else LinearIndex(self)
 
     def steer(self, near, nodes, query, dx):
         if near.distance <= dx:
@@ -282,6 +294,15 @@ class CompiledLSMLSpace(ManifoldSpace):
     def nearest(self, query, nodes):
         i, length, path = self._cm.nearest(query, np.ascontiguousarray(nodes))
         return Nearest(int(i), float(length), np.asarray(path, dtype=np.float64))
+
+    @property
+    def n_candidates(self) -> int:
+        """Chord-nearest candidates of each geodesic nearest query (0: all vertices)."""
+        cfg = getattr(self._cm, "snake_config", None)  # a stand-in without one: linear search
+        return 0 if cfg is None else int(cfg.n_candidates)
+
+    def index(self, kind="kdtree"):
+        return ChordKDIndex(self) if kind == "kdtree" else LinearIndex(self)
 
     def walk(self, path, dx):
         return np.asarray(self._cm.walk(path, dx), dtype=np.float64)

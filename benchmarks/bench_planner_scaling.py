@@ -1,0 +1,150 @@
+"""Planner overhead per iteration against tree size, 100 to 20k vertices, for every planner.
+
+Each planner grows one tree (two for the Connect planners) on the kick manifold's box
+(``tests/data/mrrt_kick_model.safetensors``, start and goal from its anchors), with goal bias
+0 and a goal tolerance so small that no single-tree run stops. The evaluator is cheap and
+always valid for the single-tree planners; for the Connect planners it refuses every edge that
+crosses a thin slab between start and goal (one comparison), so that the trees cannot join and
+grow to full size. A termination condition stamps the clock before every iteration; the cost
+per iteration at tree size N is the median of the iterations that ran while the tree(s) held
+N +- 5 % vertices, less the evaluator's time. Both nearest-vertex indices ("kdtree", the
+default, and "linear", the reference) run in the same process, interleaved per planner.
+
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_planner_scaling.py [--max-size 20000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+import torchmanifold
+from planners import (
+    RRT,
+    ManifoldRRT,
+    ManifoldRRTConfig,
+    ManifoldRRTConnect,
+    PlanningProblem,
+    RRTConfig,
+    RRTConnect,
+    Termination,
+)
+from planners.evaluation import EvaluationResult
+
+ROOT = Path(__file__).resolve().parents[1]
+MODEL = ROOT / "tests" / "data" / "mrrt_kick_model.safetensors"
+SIZES = (100, 1000, 5000, 20000)
+
+
+class Stamps(Termination):
+    """Stops after ``n`` evaluated expansions; stamps the clock and the sample count before
+    each iteration."""
+
+    def __init__(self, n: int) -> None:
+        self.n, self.t, self.samples = n, [], []
+
+    def check(self, progress):
+        self.t.append(time.perf_counter())
+        self.samples.append(progress.n_samples)
+        from planners import PlanStatus
+
+        return PlanStatus.SAMPLE_LIMIT if progress.n_samples >= self.n else None
+
+
+class CheapEvaluator:
+    """Valid everywhere, or (``wall`` given) nowhere across the plane ``x . normal = wall``."""
+
+    def __init__(self, normal: np.ndarray | None = None, wall: float = 0.0) -> None:
+        self.normal = None if normal is None else torch.from_numpy(normal)
+        self.wall = wall
+        self.seconds = 0.0
+
+    def evaluate(self, q_from, q_to):
+        t0 = time.perf_counter()
+        ok = torch.ones(len(q_from), dtype=torch.bool)
+        if self.normal is not None:
+            a, b = q_from @ self.normal - self.wall, q_to @ self.normal - self.wall
+            ok = (a * b) > 0
+        res = EvaluationResult(ok, ["ok" if v else "wall" for v in ok.tolist()])
+        self.seconds += time.perf_counter() - t0
+        return res
+
+
+def kick_problem(model):
+    anchors = model.anchors.detach().numpy()
+    lo, hi = anchors.min(0), anchors.max(0)
+    pad = np.maximum(0.5 * (hi - lo), 0.1)
+    start, goal = anchors[0], anchors[len(anchors) // 2]
+    t = lambda v: torch.as_tensor(v, dtype=torch.float64)  # noqa: E731
+    return PlanningProblem(t(start), t(goal), t(lo - pad), t(hi + pad), 1e-9), start, goal
+
+
+def grow(name: str, model, index: str, max_size: int, dx: float):
+    """Per-iteration costs [s] (per stamp) and tree size at each stamp, for one run."""
+    problem, start, goal = kick_problem(model)
+    connect = name.endswith("Connect")
+    if connect:
+        normal = (goal - start) / np.linalg.norm(goal - start)
+        ev = CheapEvaluator(normal, float(normal @ (start + goal) / 2))
+    else:
+        ev = CheapEvaluator()
+    common = dict(step_size=dx, goal_bias=0.0, max_iterations=10**7, nearest_index=index)
+    if name.startswith("cRRT"):
+        cfg = RRTConfig(norm=2, **common)
+        planner = (RRTConnect if connect else RRT)(problem, ev, cfg)
+    else:
+        cfg = ManifoldRRTConfig(manifold_tolerance=1.0, **common)
+        planner = (ManifoldRRTConnect if connect else ManifoldRRT)(problem, ev, model, cfg)
+    stamps = Stamps(max_size)
+    res = planner.solve(termination=stamps)
+    assert not res.success, f"{name} joined its trees; the scaling run needs them apart"
+    t = np.diff(np.asarray(stamps.t))
+    return t, np.asarray(stamps.samples[1:]), ev.seconds / max(1, res.metrics.n_samples)
+
+
+def at_size(t, samples, size, per_eval, n_evals):
+    sel = (samples >= 0.95 * size) & (samples <= 1.05 * size)
+    if not sel.any():
+        return float("nan")
+    # samples per iteration in the window (Connect: several per iteration)
+    idx = np.flatnonzero(sel)
+    evals = (samples[idx[-1]] - samples[idx[0]]) / max(1, len(idx) - 1)
+    return statistics.median(t[sel]) - evals * per_eval
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--max-size", type=int, default=20000)
+    ap.add_argument("--planners", nargs="+", default=["cRRT", "mRRT", "cRRT-Connect", "mRRT-Connect"])
+    ap.add_argument("--indices", nargs="+", default=["kdtree", "linear"])
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    model = torchmanifold.load(MODEL)
+    dx = 0.0617  # the kick task's step (performance.md)
+    sizes = [s for s in SIZES if s <= args.max_size]
+    # compile / load the kernels outside the timing
+    for name in args.planners:
+        for index in args.indices:
+            grow(name, model, index, 300, dx)
+    table = {}
+    for name in args.planners:
+        for index in args.indices:
+            t, samples, per_eval = grow(name, model, index, int(sizes[-1] * 1.06) + 10, dx)
+            table[name, index] = [at_size(t, samples, s, per_eval, None) for s in sizes]
+    head = "planner       index   " + "".join(f"{s:>9d}" for s in sizes) + "   20k/1k"
+    print("ms per iteration (overhead, evaluator time removed) at tree size (samples)")
+    print(head)
+    for (name, index), row in table.items():
+        ratio = row[-1] / row[1] if len(row) > 1 and row[1] > 0 else float("nan")
+        cells = "".join(f"{1e3 * v:9.3f}" for v in row)
+        print(f"{name:13s} {index:7s} {cells}   {ratio:6.2f}")
+    print("target: 20k/1k <= 1.5 for cRRT and mRRT with the kdtree index")
+
+
+if __name__ == "__main__":
+    main()

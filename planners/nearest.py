@@ -1,0 +1,185 @@
+"""Nearest-vertex indices of a growing tree: one contract, a linear reference and KD-trees.
+
+The contract (:class:`NearestIndex`): ``nearest(query, nodes)`` answers exactly what the
+space's own linear search ``space.nearest(query, nodes)`` answers (the same vertex, ties
+included, the same distance and local path), for a vertex set ``nodes`` (N, D) that grows by
+appending rows and never changes a row (a tree's vertex buffer). An index belongs to one
+vertex set; a shorter set than the last one starts it afresh.
+
+The sublinear indices keep an incremental KD-tree (:mod:`planners.kdtree`) on the ambient
+coordinates and use it as a candidate filter in front of the space's exact answer:
+
+- :class:`VectorKDIndex` (cRRT): every vertex within rounding of the least weighted distance,
+  settled by the same torch reduction as :meth:`VectorSpace.nearest`.
+- :class:`ChordKDIndex` (mRRT, compiled path): the ``n_candidates`` chord-nearest vertices,
+  ordered by chord then index exactly as the compiled kernel orders them, handed to the kernel,
+  which prunes them by the first snake's length and relaxes the rest.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
+
+import numpy as np
+import torch
+
+if TYPE_CHECKING:
+    from .space import CompiledLSMLSpace, Nearest, Space, VectorSpace
+
+LINEAR_BELOW = 64
+"""Vertex sets smaller than this are searched linearly (the scan is cheaper than the tree)."""
+
+
+class NearestIndex(ABC):
+    """The nearest vertex of a growing vertex set, as the space's linear search answers it."""
+
+    @abstractmethod
+    def nearest(self, query: np.ndarray, nodes: np.ndarray) -> Nearest:
+        """The vertex of ``nodes`` (N, D) nearest to ``query`` (D,); see the module's contract."""
+
+
+class LinearIndex(NearestIndex):
+    """The reference: the space's own scan over every vertex."""
+
+    def __init__(self, space: Space) -> None:
+        self.space = space
+
+    def nearest(self, query, nodes):
+        return self.space.nearest(query, nodes)
+
+
+class KDTree:
+    """An incremental KD-tree over the rows of a growing vertex set (its own copy of them).
+
+    Args:
+        weights: (D,) metric weights (for ``norm`` 1 and 2); None for the plain chord.
+        norm: 0 the Euclidean chord (summed as the compiled kernel sums it), 1 weighted L1,
+            2 weighted L2.
+    """
+
+    def __init__(self, weights: np.ndarray | None = None, norm: int = 0) -> None:
+        from . import kdtree  # Numba, imported where a tree is made
+
+        self._kd = kdtree
+        self._norm = norm
+        self._w = np.ones(1) if weights is None else np.asarray(weights, dtype=np.float64)
+        self._reset(1)
+
+    def _reset(self, dim: int) -> None:
+        self._pts = np.empty((256, dim))
+        self._perm = np.empty(256, dtype=np.int64)
+        self._sdim = np.zeros(256, dtype=np.int64)
+        self._blocks = np.zeros((64, 2), dtype=np.int64)
+        self._sizes: list[int] = []
+        self._tail = 0
+        self._n = 0
+
+    def sync(self, nodes: np.ndarray) -> None:
+        """Index the rows of ``nodes`` (N, D) appended since the last call (a shorter set, or
+        one of another width, starts afresh)."""
+        n = len(nodes)
+        if n < self._n or nodes.shape[1] != self._pts.shape[1]:
+            self._reset(nodes.shape[1])
+        if n == self._n:
+            return
+        if n > len(self._pts):
+            cap = max(n, 2 * len(self._pts))
+            pts = np.empty((cap, nodes.shape[1]))
+            pts[: self._n] = self._pts[: self._n]
+            self._pts = pts
+            self._perm = np.concatenate([self._perm, np.empty(cap - len(self._perm), np.int64)])
+            self._sdim = np.concatenate([self._sdim, np.zeros(cap - len(self._sdim), np.int64)])
+        self._pts[self._n : n] = nodes[self._n : n]
+        self._n = n
+        chunk = self._kd.CHUNK
+        while self._n - self._tail >= chunk:  # a full chunk: carry into the blocks
+            size, hi = chunk, self._tail + chunk
+            while self._sizes and self._sizes[-1] == size:
+                size += self._sizes.pop()
+            self._sizes.append(size)
+            self._blocks[len(self._sizes) - 1] = (hi - size, hi)
+            self._kd.build(self._pts, self._perm, self._sdim, hi - size, hi)
+            self._tail = hi
+
+    def _args(self):
+        n_blocks = len(self._sizes)
+        return self._pts, self._perm, self._sdim, self._blocks, n_blocks, self._tail, self._n
+
+    def knn(self, query: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """The k indexed rows nearest to ``query`` (D,), by distance then index: indices (k,),
+        distances (k,) (fewer where fewer rows are indexed)."""
+        return self._kd.knn(*self._args(), query, k, self._w, self._norm)
+
+    def within(self, query: np.ndarray, radius: float) -> np.ndarray:
+        """Indices (ascending) of the indexed rows within ``radius`` of ``query`` (D,)."""
+        return self._kd.within(*self._args(), query, radius, self._w, self._norm)
+
+
+class VectorKDIndex(NearestIndex):
+    """cRRT's index: the same vertex as :meth:`VectorSpace.nearest`, found in O(log N).
+
+    The KD-tree finds the least weighted distance ``lo`` in float64 and every vertex within
+    ``lo * (1 + SETTLE_RTOL)`` of the query; the torch reduction of the space settles those
+    (the first of the least, in index order), as the linear search does. Any vertex whose torch
+    distance is least lies within a few ulps of ``lo``, far inside the margin.
+    """
+
+    SETTLE_RTOL = 1e-9
+
+    def __init__(self, space: VectorSpace) -> None:
+        self.space = space
+        self.tree = KDTree(space.weights, space.norm)
+
+    def nearest(self, query, nodes):
+        if len(nodes) < LINEAR_BELOW:
+            return self.space.nearest(query, nodes)
+        self.tree.sync(nodes)
+        _, d = self.tree.knn(query, 1)
+        lo = float(d[0])
+        if not math.isfinite(lo):  # overflowing coordinates: the linear search copes
+            return self.space.nearest(query, nodes)
+        near = self.tree.within(query, lo * (1 + self.SETTLE_RTOL) + 1e-300)
+        return self.space.settle(query, nodes, near)
+
+
+class ChordKDIndex(NearestIndex):
+    """mRRT's index on the compiled path: the kernel's candidates found in O(log N).
+
+    The compiled geodesic-nearest kernel takes the ``n_candidates`` vertices of least chord
+    (ties by index) and prunes them by the chord bound of the first snake. The KD-tree finds
+    exactly those vertices, with chords computed as the kernel computes them; handed to the
+    kernel in index order, they are ordered as it orders them, so it relaxes the same snakes
+    and returns the same vertex, length and path.
+    """
+
+    def __init__(self, space: CompiledLSMLSpace) -> None:
+        self.space = space
+        self.tree = KDTree(None, 0)
+        self._k = space.n_candidates
+
+    def nearest(self, query, nodes):
+        n = len(nodes)
+        if self._k <= 0 or n <= max(self._k, LINEAR_BELOW):
+            return self.space.nearest(query, nodes)
+        self.tree.sync(nodes)
+        idx, d = self.tree.knn(query, self._k)
+        if not math.isfinite(float(d[-1])):
+            return self.space.nearest(query, nodes)
+        rows = np.sort(idx)
+        near = self.space.nearest(query, nodes[rows])
+        near.index = int(rows[near.index])
+        return near
+
+
+def torch_settle(space: VectorSpace, query: np.ndarray, nodes: np.ndarray, near: np.ndarray):
+    """The first vertex of least torch distance among candidate rows ``near`` (ascending)."""
+    from .space import Nearest
+
+    if len(near) == 1:
+        i = int(near[0])
+        return Nearest(i, space.distance(nodes[i], query))
+    exact = space.distances_torch(torch.from_numpy(nodes[near]), torch.from_numpy(query))
+    k = int(exact.argmin())
+    return Nearest(int(near[k]), float(exact[k]))
