@@ -7,7 +7,7 @@ always valid for the single-tree planners; for the Connect planners it refuses e
 crosses a thin slab between start and goal (one comparison), so that the trees cannot join and
 grow to full size. A termination condition stamps the clock before every iteration; the cost
 per iteration at tree size N is the median of the iterations that ran while the tree(s) held
-N +- 5 % vertices, less the evaluator's time. Both nearest-vertex indices ("kdtree", the
+N +- 5 % vertices (both trees together for Connect), less the evaluator's time. Both nearest-vertex indices ("kdtree", the
 default, and "linear", the reference) run in the same process, interleaved per planner.
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_planner_scaling.py [--max-size 20000]
@@ -30,6 +30,7 @@ from planners import (
     ManifoldRRTConfig,
     ManifoldRRTConnect,
     PlanningProblem,
+    PlanStatus,
     RRTConfig,
     RRTConnect,
     Termination,
@@ -42,18 +43,17 @@ SIZES = (100, 1000, 5000, 20000)
 
 
 class Stamps(Termination):
-    """Stops after ``n`` evaluated expansions; stamps the clock and the sample count before
+    """Stops at ``n`` vertices; stamps the clock, the sample count and the tree size before
     each iteration."""
 
     def __init__(self, n: int) -> None:
-        self.n, self.t, self.samples = n, [], []
+        self.n, self.t, self.samples, self.size = n, [], [], []
 
     def check(self, progress):
         self.t.append(time.perf_counter())
         self.samples.append(progress.n_samples)
-        from planners import PlanStatus
-
-        return PlanStatus.SAMPLE_LIMIT if progress.n_samples >= self.n else None
+        self.size.append(progress.tree_size)
+        return PlanStatus.SAMPLE_LIMIT if progress.tree_size >= self.n else None
 
 
 class CheapEvaluator:
@@ -104,23 +104,26 @@ def grow(name: str, model, index: str, max_size: int, dx: float):
     res = planner.solve(termination=stamps)
     assert not res.success, f"{name} joined its trees; the scaling run needs them apart"
     t = np.diff(np.asarray(stamps.t))
-    return t, np.asarray(stamps.samples[1:]), ev.seconds / max(1, res.metrics.n_samples)
+    per_eval = ev.seconds / max(1, res.metrics.n_samples)
+    return t, np.asarray(stamps.samples), np.asarray(stamps.size[:-1]), per_eval
 
 
-def at_size(t, samples, size, per_eval, n_evals):
-    sel = (samples >= 0.95 * size) & (samples <= 1.05 * size)
-    if not sel.any():
+def at_size(t, samples, size, n, per_eval):
+    """Median seconds per iteration, less the evaluator's share, while the tree(s) held
+    n +- 5 % vertices."""
+    sel = np.flatnonzero((size >= 0.95 * n) & (size <= 1.05 * n))
+    if len(sel) == 0:
         return float("nan")
-    # samples per iteration in the window (Connect: several per iteration)
-    idx = np.flatnonzero(sel)
-    evals = (samples[idx[-1]] - samples[idx[0]]) / max(1, len(idx) - 1)
+    evals = (samples[sel[-1] + 1] - samples[sel[0]]) / len(sel)  # per iteration in the window
     return statistics.median(t[sel]) - evals * per_eval
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--max-size", type=int, default=20000)
-    ap.add_argument("--planners", nargs="+", default=["cRRT", "mRRT", "cRRT-Connect", "mRRT-Connect"])
+    ap.add_argument(
+        "--planners", nargs="+", default=["cRRT", "mRRT", "cRRT-Connect", "mRRT-Connect"]
+    )
     ap.add_argument("--indices", nargs="+", default=["kdtree", "linear"])
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -134,10 +137,10 @@ def main() -> None:
     table = {}
     for name in args.planners:
         for index in args.indices:
-            t, samples, per_eval = grow(name, model, index, int(sizes[-1] * 1.06) + 10, dx)
-            table[name, index] = [at_size(t, samples, s, per_eval, None) for s in sizes]
+            t, samples, size, per_eval = grow(name, model, index, int(sizes[-1] * 1.06) + 10, dx)
+            table[name, index] = [at_size(t, samples, size, s, per_eval) for s in sizes]
     head = "planner       index   " + "".join(f"{s:>9d}" for s in sizes) + "   20k/1k"
-    print("ms per iteration (overhead, evaluator time removed) at tree size (samples)")
+    print("ms per iteration (overhead, evaluator time removed) at tree size (vertices)")
     print(head)
     for (name, index), row in table.items():
         ratio = row[-1] / row[1] if len(row) > 1 and row[1] > 0 else float("nan")

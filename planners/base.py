@@ -263,6 +263,7 @@ class TreePlanner:
         screen_rtol = 1 + SCREEN_RTOL
         while status is None:
             progress.n_samples = counts.n_samples
+            progress.tree_size = len(tree)
             status = term.check(progress)
             if status is not None:
                 break

@@ -114,6 +114,7 @@ class BidirectionalPlanner:
         trees = (start_tree, goal_tree)
         while joint is None:
             progress.n_samples = counts.n_samples
+            progress.tree_size = len(start_tree) + len(goal_tree)
             status = term.check(progress)
             if status is not None:
                 break

@@ -38,16 +38,16 @@ _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 
 
 @njit(**_JIT)
-def build(points, perm, sdim, lo, hi):
-    """Build the block over rows [lo, hi) of points (N, D) into perm[lo:hi] and sdim[lo:hi]."""
+def build(points, perm, sdim, bmin, bmax, lo, hi):
+    """Build the block over rows [lo, hi) of points (N, D) into perm, sdim, and each node's
+    bounding box of its rows into bmin, bmax (N, D), all at the node's key ``(a + b) // 2``."""
     for i in range(lo, hi):
         perm[i] = i
     stack = [(lo, hi)]
     dim = points.shape[1]
     while len(stack) > 0:
         a, b = stack.pop()
-        if b - a <= LEAF:
-            continue
+        key = (a + b) // 2
         best_j, best_spread = 0, -1.0
         for j in range(dim):
             mn, mx = np.inf, -np.inf
@@ -55,8 +55,12 @@ def build(points, perm, sdim, lo, hi):
                 v = points[perm[r], j]
                 mn = min(mn, v)
                 mx = max(mx, v)
+            bmin[key, j] = mn
+            bmax[key, j] = mx
             if mx - mn > best_spread:
                 best_spread, best_j = mx - mn, j
+        if b - a <= LEAF:
+            continue
         vals = np.empty(b - a)
         for r in range(a, b):
             vals[r - a] = points[perm[r], best_j]
@@ -64,10 +68,9 @@ def build(points, perm, sdim, lo, hi):
         seg = perm[a:b].copy()
         for r in range(b - a):
             perm[a + r] = seg[order[r]]
-        mid = (a + b) // 2
-        sdim[mid] = best_j
-        stack.append((a, mid))
-        stack.append((mid + 1, b))
+        sdim[key] = best_j
+        stack.append((a, key))
+        stack.append((key + 1, b))
 
 
 @njit(**_JIT)
@@ -121,32 +124,29 @@ def _offer(d, i, best_d, best_i, k, count):
 
 
 @njit(**_JIT)
-def _bound(off, w, norm):
-    """The metric's lower bound of a cell from the query's per-coordinate offsets off (D,),
-    in the compared power (squared for norm 0 and 2)."""
+def _box(q, bmin, bmax, key, w, norm):
+    """The lower bound of the distance of q (D,) from a node's rows by its bounding box, in
+    the compared power (squared for norm 0 and 2). Rounding is monotone, so it never exceeds
+    a row's computed distance (summed in the same order)."""
     acc = 0.0
-    if norm == 1:
-        for j in range(off.shape[0]):
-            acc += off[j] * w[j]
-    elif norm == 2:
-        for j in range(off.shape[0]):
-            u = off[j] * w[j]
-            acc += u * u
-    else:
-        for j in range(off.shape[0]):
-            acc += off[j] * off[j]
+    for j in range(q.shape[0]):
+        u = bmin[key, j] - q[j]
+        v = q[j] - bmax[key, j]
+        g = u if u > v else v
+        if g > 0.0:
+            if norm == 0:
+                acc += g * g
+            elif norm == 1:
+                acc += g * w[j]
+            else:
+                g = g * w[j]
+                acc += g * g
     return acc
 
 
 @njit(**_JIT)
-def _search(points, perm, sdim, blocks, n_blocks, tail, n, q, k, radius, w, norm):
-    """Both queries: the k nearest (radius < 0) or all within radius (k ignored).
-
-    A cell's bound is the query's offsets from the cell, one per coordinate (Arya & Mount's
-    incremental distance), recomputed from the offsets at each split so that it is a sum of
-    rounded terms each at most the true one.
-    """
-    dim = q.shape[0]
+def _search(points, perm, sdim, bmin, bmax, blocks, n_blocks, tail, n, q, k, radius, w, norm):
+    """Both queries: the k nearest (radius < 0) or all within radius (k ignored)."""
     kk = min(k, n) if radius < 0 else 1
     best_d = np.full(kk, np.inf)
     best_i = np.full(kk, -1, dtype=np.int64)
@@ -162,26 +162,21 @@ def _search(points, perm, sdim, blocks, n_blocks, tail, n, q, k, radius, w, norm
     st_a = np.empty(cap, dtype=np.int64)
     st_b = np.empty(cap, dtype=np.int64)
     st_lb = np.empty(cap)
-    st_off = np.zeros((cap, dim))
-    off = np.empty(dim)
+    lim = np.inf
+    if radius >= 0:
+        lim = (radius if norm == 1 else radius * radius) * (1.0 + PRUNE_RTOL)
     for bi in range(n_blocks):
+        a0, b0 = blocks[bi, 0], blocks[bi, 1]
         top = 0
-        st_a[0], st_b[0], st_lb[0] = blocks[bi, 0], blocks[bi, 1], 0.0
-        st_off[0, :] = 0.0
+        st_a[0], st_b[0], st_lb[0] = a0, b0, _box(q, bmin, bmax, (a0 + b0) // 2, w, norm)
         while top >= 0:
             a, b, lb = st_a[top], st_b[top], st_lb[top]
-            for jj in range(dim):
-                off[jj] = st_off[top, jj]
             top -= 1
-            if radius < 0:
-                if count == kk:
-                    lim = best_d[kk - 1] if norm == 1 else best_d[kk - 1] * best_d[kk - 1]
-                    if lb > lim * (1.0 + PRUNE_RTOL):
-                        continue
-            else:
-                lim = radius if norm == 1 else radius * radius
-                if lb > lim * (1.0 + PRUNE_RTOL):
-                    continue
+            if radius < 0 and count == kk:
+                kth = best_d[kk - 1]
+                lim = (kth if norm == 1 else kth * kth) * (1.0 + PRUNE_RTOL)
+            if lb > lim:
+                continue
             if b - a <= LEAF:
                 for r in range(a, b):
                     i = perm[r]
@@ -198,23 +193,16 @@ def _search(points, perm, sdim, blocks, n_blocks, tail, n, q, k, radius, w, norm
                 count = _offer(d, i, best_d, best_i, kk, count)
             elif d <= radius:
                 found.append(i)
-            j = sdim[mid]
-            diff = q[j] - points[i, j]
-            old = off[j]
-            off[j] = max(abs(diff), old)
-            far = _bound(off, w, norm)
-            off[j] = old
-            if diff < 0:  # the query lies below the plane: the lower half first (pushed last)
-                fa, fb, na, nb = mid + 1, b, a, mid
+            l1 = _box(q, bmin, bmax, (a + mid) // 2, w, norm)
+            l2 = _box(q, bmin, bmax, (mid + 1 + b) // 2, w, norm)
+            if l1 <= l2:  # the nearer child is popped first
+                fa, fb, fl, na, nb, nl = mid + 1, b, l2, a, mid, l1
             else:
-                fa, fb, na, nb = a, mid, mid + 1, b
+                fa, fb, fl, na, nb, nl = a, mid, l1, mid + 1, b, l2
             top += 1
-            st_a[top], st_b[top], st_lb[top] = fa, fb, far
-            st_off[top, :] = off
-            st_off[top, j] = max(abs(diff), old)
+            st_a[top], st_b[top], st_lb[top] = fa, fb, fl
             top += 1
-            st_a[top], st_b[top], st_lb[top] = na, nb, lb
-            st_off[top, :] = off
+            st_a[top], st_b[top], st_lb[top] = na, nb, nl
     if radius < 0:
         return best_i, best_d
     res = np.array(found, dtype=np.int64)
@@ -223,12 +211,12 @@ def _search(points, perm, sdim, blocks, n_blocks, tail, n, q, k, radius, w, norm
 
 
 @njit(**_JIT)
-def knn(points, perm, sdim, blocks, n_blocks, tail, n, q, k, w, norm):
+def knn(points, perm, sdim, bmin, bmax, blocks, n_blocks, tail, n, q, k, w, norm):
     """The k rows of least distance to q (D,), sorted by distance then index.
 
     Args:
-        points: (N, D) rows; perm, sdim: the blocks' trees; blocks: (B, 2) row ranges, the
-            first n_blocks used; tail: first row of the linear tail; n: rows in all.
+        points: (N, D) rows; perm, sdim, bmin, bmax: the blocks' trees; blocks: (B, 2) row
+            ranges, the first n_blocks used; tail: first row of the linear tail; n: rows in all.
         q: (D,) the query.
         k: how many (all rows where n < k).
         w: (D,) weights; norm: 0 the plain Euclidean chord, 1 weighted L1, 2 weighted L2.
@@ -236,13 +224,52 @@ def knn(points, perm, sdim, blocks, n_blocks, tail, n, q, k, w, norm):
     Returns:
         indices (k,), distances (k,).
     """
-    return _search(points, perm, sdim, blocks, n_blocks, tail, n, q, k, -1.0, w, norm)
+    return _search(points, perm, sdim, bmin, bmax, blocks, n_blocks, tail, n, q, k, -1.0, w, norm)
 
 
 @njit(**_JIT)
-def within(points, perm, sdim, blocks, n_blocks, tail, n, q, radius, w, norm):
+def within(points, perm, sdim, bmin, bmax, blocks, n_blocks, tail, n, q, radius, w, norm):
     """Indices (ascending) of all rows within ``radius`` >= 0 of q (D,) (distance <= radius).
 
     Arguments as :func:`knn`.
     """
-    return _search(points, perm, sdim, blocks, n_blocks, tail, n, q, 1, radius, w, norm)[0]
+    args = (points, perm, sdim, bmin, bmax, blocks, n_blocks, tail, n)
+    return _search(*args, q, 1, radius, w, norm)[0]
+
+
+@njit(**_JIT)
+def scan_within(points, n, q, w, norm, rtol):
+    """Indices (ascending) of the rows of points[:n] within ``(1 + rtol)`` of the least
+    weighted distance to q (D,) (norm 1 or 2), by one pass that stops summing a row once it
+    exceeds the bound so far; and that least distance."""
+    lo = np.inf
+    dim = q.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    dist = np.empty(n)
+    m = 0
+    for i in range(n):
+        lim = lo * (1.0 + rtol) + 1e-300
+        lim_p = lim if norm == 1 else lim * lim * (1.0 + PRUNE_RTOL)
+        acc = 0.0
+        over = False
+        for j in range(dim):
+            u = abs(q[j] - points[i, j]) * w[j]
+            acc += u if norm == 1 else u * u
+            if acc > lim_p:
+                over = True
+                break
+        if over:
+            continue
+        d = acc if norm == 1 else math.sqrt(acc)
+        if d < lo:
+            lo = d
+        out[m] = i
+        dist[m] = d
+        m += 1
+    lim = lo * (1.0 + rtol) + 1e-300
+    k = 0
+    for r in range(m):
+        if dist[r] <= lim:
+            out[k] = out[r]
+            k += 1
+    return out[:k].copy(), lo

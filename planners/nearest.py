@@ -71,6 +71,8 @@ class KDTree:
         self._pts = np.empty((256, dim))
         self._perm = np.empty(256, dtype=np.int64)
         self._sdim = np.zeros(256, dtype=np.int64)
+        self._bmin = np.empty((256, dim))
+        self._bmax = np.empty((256, dim))
         self._blocks = np.zeros((64, 2), dtype=np.int64)
         self._sizes: list[int] = []
         self._tail = 0
@@ -91,6 +93,12 @@ class KDTree:
             self._pts = pts
             self._perm = np.concatenate([self._perm, np.empty(cap - len(self._perm), np.int64)])
             self._sdim = np.concatenate([self._sdim, np.zeros(cap - len(self._sdim), np.int64)])
+            self._bmin = np.concatenate(
+                [self._bmin, np.empty((cap - len(self._bmin), pts.shape[1]))]
+            )
+            self._bmax = np.concatenate(
+                [self._bmax, np.empty((cap - len(self._bmax), pts.shape[1]))]
+            )
         self._pts[self._n : n] = nodes[self._n : n]
         self._n = n
         chunk = self._kd.CHUNK
@@ -100,12 +108,22 @@ class KDTree:
                 size += self._sizes.pop()
             self._sizes.append(size)
             self._blocks[len(self._sizes) - 1] = (hi - size, hi)
-            self._kd.build(self._pts, self._perm, self._sdim, hi - size, hi)
+            self._kd.build(self._pts, self._perm, self._sdim, self._bmin, self._bmax, hi - size, hi)
             self._tail = hi
 
     def _args(self):
         n_blocks = len(self._sizes)
-        return self._pts, self._perm, self._sdim, self._blocks, n_blocks, self._tail, self._n
+        return (
+            self._pts,
+            self._perm,
+            self._sdim,
+            self._bmin,
+            self._bmax,
+            self._blocks,
+            n_blocks,
+            self._tail,
+            self._n,
+        )
 
     def knn(self, query: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The k indexed rows nearest to ``query`` (D,), by distance then index: indices (k,),
@@ -136,11 +154,15 @@ class VectorKDIndex(NearestIndex):
         if len(nodes) < LINEAR_BELOW:
             return self.space.nearest(query, nodes)
         self.tree.sync(nodes)
-        _, d = self.tree.knn(query, 1)
+        idx, d = self.tree.knn(query, 2)
         lo = float(d[0])
         if not math.isfinite(lo):  # overflowing coordinates: the linear search copes
             return self.space.nearest(query, nodes)
-        near = self.tree.within(query, lo * (1 + self.SETTLE_RTOL) + 1e-300)
+        bound = lo * (1 + self.SETTLE_RTOL) + 1e-300
+        if float(d[1]) > bound:  # one candidate (the usual case): no second search
+            near = idx[:1]
+        else:
+            near = self.tree.within(query, bound)
         return self.space.settle(query, nodes, near)
 
 

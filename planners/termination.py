@@ -25,12 +25,14 @@ class Progress:
     Attributes:
         iterations: loop iterations run.
         n_samples: evaluated expansions.
+        tree_size: vertices in the tree(s).
         started: ``time.perf_counter()`` at the start of the solve [s].
         solved: whether a path was found.
     """
 
     iterations: int = 0
     n_samples: int = 0
+    tree_size: int = 1
     started: float = 0.0
     solved: bool = False
 
