@@ -87,6 +87,16 @@ def evaluate_guarded(
     dt = time.perf_counter() - t0
     try:
         raw = getattr(res, "valid", None)
+    except Exception as e:  # noqa: BLE001  (a valid property that raises)
+        return invalid(f"evaluator's valid raised {type(e).__name__}: {e}", dt)
+    if type(raw) is torch.Tensor and raw.dtype == torch.bool and raw.shape == (b,):
+        # the common case, a bool tensor of the right shape: no NaN to look for
+        valid = raw.detach().cpu().clone()
+        reasons = _reasons(res, b)
+        if reasons is None:
+            reasons = ["ok" if v else "invalid" for v in valid.tolist()]
+        return GuardedEvaluation(valid, reasons, dt, res)
+    try:
         arr = np.asarray(raw.detach().cpu() if isinstance(raw, torch.Tensor) else raw, dtype=float)
     except (TypeError, ValueError):
         arr = None
@@ -97,16 +107,23 @@ def evaluate_guarded(
         return invalid(f"evaluator returned valid of shape {shape}, expected ({b},)", dt)
     nan = np.isnan(arr)
     valid = torch.as_tensor((arr != 0) & ~nan)
-    try:
-        reasons = [str(r) for r in (getattr(res, "reasons", None) or [])]
-    except Exception:  # noqa: BLE001  (not iterable, or an element whose str raises)
-        reasons = []
-    if len(reasons) != b:
+    reasons = _reasons(res, b)
+    if reasons is None:
         reasons = ["ok" if v else "invalid" for v in valid.tolist()]
     reasons = [
         "evaluator returned NaN" if n else r for r, n in zip(reasons, nan.tolist(), strict=True)
     ]
     return GuardedEvaluation(valid, reasons, dt, res)
+
+
+def _reasons(res, b: int) -> list[str] | None:
+    """The evaluator's B reasons as strings, or None where they are missing, not iterable,
+    of another length, or an element's ``str`` raises."""
+    try:
+        reasons = [str(r) for r in (getattr(res, "reasons", None) or [])]
+    except Exception:  # noqa: BLE001  (not iterable, or an element whose str raises)
+        return None
+    return reasons if len(reasons) == b else None
 
 
 class TimeoutEvaluator:

@@ -23,7 +23,6 @@ from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
 
 if TYPE_CHECKING:
     from .space import CompiledLSMLSpace, Nearest, Space, VectorSpace
@@ -202,6 +201,6 @@ def torch_settle(space: VectorSpace, query: np.ndarray, nodes: np.ndarray, near:
     if len(near) == 1:
         i = int(near[0])
         return Nearest(i, space.distance(nodes[i], query))
-    exact = space.distances_torch(torch.from_numpy(nodes[near]), torch.from_numpy(query))
+    exact = space._reduce(space._weighted_diff(nodes[near], query))
     k = int(exact.argmin())
     return Nearest(int(near[k]), float(exact[k]))

@@ -108,7 +108,18 @@ class VectorSpace(Space):
         return diff.sum(-1) if self.norm == 1 else torch.linalg.vector_norm(diff, 2, -1)
 
     def distance(self, a, b):
-        return float(self.distances_torch(torch.from_numpy(a), torch.from_numpy(b)))
+        return float(self._reduce(self._weighted_diff(a, b)))
+
+    def _weighted_diff(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """|a - b| * w elementwise in NumPy: (N, D) or (D,). Each element is one correctly
+        rounded IEEE operation, so it equals torch's bit for bit; only the reduction must be
+        torch's (its summation order differs from NumPy's)."""
+        return np.abs(a - b) * self.weights
+
+    def _reduce(self, diff: np.ndarray) -> torch.Tensor:
+        """The torch reduction of :meth:`distances_torch` over the last axis of ``diff``."""
+        t = torch.from_numpy(diff)
+        return t.sum(-1) if self.norm == 1 else torch.linalg.vector_norm(t, 2, -1)
 
     def screen(self, a: np.ndarray, b: np.ndarray) -> float:
         """:meth:`distance` in NumPy: equal to it within a relative 1e-13 (not bit-equal)."""

@@ -1,0 +1,203 @@
+"""Planner overhead per iteration: cRRT against OMPL's RRT, and mRRT against one expansion.
+
+1. cRRT against OMPL's RRT (``pip install ompl``; skipped with the reason where ``import ompl``
+   fails). Both plan in the kick task's box (10-D; its demonstrations' start and goal when
+   ``robots`` is importable, else the kick model's anchors) with the same step, goal bias 0 (a goal-biased run lands on the goal),
+   the Euclidean metric (cRRT ``norm=2``; OMPL's RealVectorStateSpace) and a goal tolerance so
+   small that no run stops, for the same number of iterations. Both call the same Python
+   evaluator (always valid, its time measured inside it): OMPL through a MotionValidator that
+   hands it the two states as (1, D) tensors, as an adapter must. Overhead = (wall time -
+   evaluator time) / iterations; seeds interleaved, medians printed with their ratio.
+2. mRRT (and mRRT-Connect) on whole kick runs, as Table 1 plans them (the shipped
+   demonstrations, the default LSML, a MuJoCo ``RolloutEvaluator`` with nthread 1): overhead
+   per iteration against the evaluator time per expansion of the same runs. Needs ``robots``.
+
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_planner_overhead.py [--seeds 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from planners import RRT, EvaluationResult, PlanningProblem, RRTConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+DX = 0.0617  # the kick task's step (performance.md)
+
+
+class TimedFree:
+    """Always valid; accumulates the time spent inside :meth:`evaluate` [s]."""
+
+    def __init__(self) -> None:
+        self.seconds, self.calls = 0.0, 0
+
+    def evaluate(self, q_from, q_to):
+        t0 = time.perf_counter()
+        n = len(q_from)
+        res = EvaluationResult(torch.ones(n, dtype=torch.bool), ["ok"] * n)
+        self.calls += n
+        self.seconds += time.perf_counter() - t0
+        return res
+
+
+def kick_box():
+    """(start, goal, lower, upper) float64 arrays of the kick task (or of its model)."""
+    try:
+        from robots.demonstrations import load as load_demos
+
+        d = load_demos("kick")
+        q = np.concatenate(d.trajectories)
+        start, goal = np.asarray(d.start, float), np.asarray(d.goal, float)
+    except ImportError:
+        import torchmanifold
+
+        m = torchmanifold.load(ROOT / "tests" / "data" / "mrrt_kick_model.safetensors")
+        q = m.anchors.detach().numpy()
+        start, goal = q[0], q[len(q) // 2]
+    lo, hi = q.min(0), q.max(0)
+    pad = np.maximum(0.5 * (hi - lo), 0.1)
+    return start, goal, lo - pad, hi + pad
+
+
+def crrt_overhead(box, iterations: int, seed: int) -> float:
+    start, goal, lo, hi = (torch.from_numpy(np.asarray(v, float)) for v in box)
+    ev = TimedFree()
+    problem = PlanningProblem(start, goal, lo, hi, 1e-12)
+    cfg = RRTConfig(step_size=DX, goal_bias=0.0, max_iterations=iterations, norm=2, seed=seed)
+    t0 = time.perf_counter()
+    res = RRT(problem, ev, cfg).solve()
+    wall = time.perf_counter() - t0
+    assert res.metrics.iterations == iterations
+    return (wall - ev.seconds) / iterations
+
+
+def ompl_overhead(box, iterations: int, seed: int) -> float:
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    start, goal, lo, hi = box
+    dim = len(start)
+    space = ob.RealVectorStateSpace(dim)
+    bounds = ob.RealVectorBounds(dim)
+    for i in range(dim):
+        bounds.setLow(i, float(lo[i]))
+        bounds.setHigh(i, float(hi[i]))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    ev = TimedFree()
+
+    class Validator(ob.MotionValidator):
+        """Hands each motion to the Python evaluator as (1, D) tensors."""
+
+        def __init__(self, si) -> None:
+            super().__init__(si)
+            self.n = 0
+
+        def checkMotion(self, s1, s2, *rest):  # noqa: N802  (OMPL's name)
+            self.n += 1
+            a = torch.tensor([[s1[i] for i in range(dim)]], dtype=torch.float64)
+            b = torch.tensor([[s2[i] for i in range(dim)]], dtype=torch.float64)
+            return bool(ev.evaluate(a, b).valid[0])
+
+    mv = Validator(si)
+    si.setStateValidityChecker(ob.AllValidStateValidityChecker(si))
+    si.setMotionValidator(mv)
+    si.setup()
+    pdef = ob.ProblemDefinition(si)
+    s, g = space.allocState(), space.allocState()
+    for i in range(dim):
+        s[i], g[i] = float(start[i]), float(goal[i])
+    pdef.setStartAndGoalStates(s, g, 1e-12)
+    planner = og.RRT(si)
+    planner.setRange(DX)
+    planner.setGoalBias(0.0)
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    t0 = time.perf_counter()
+    planner.solve(ob.PlannerTerminationCondition(lambda: mv.n >= iterations))
+    wall = time.perf_counter() - t0
+    return (wall - ev.seconds) / max(1, mv.n)
+
+
+def crrt_against_ompl(seeds: int, iterations: int) -> None:
+    try:
+        import ompl  # noqa: F401
+    except ImportError as e:
+        print(f"cRRT vs OMPL RRT: skipped (import ompl failed: {e}; pip install ompl)")
+        return
+    box = kick_box()
+    crrt_overhead(box, 200, 0)  # warm up both
+    ompl_overhead(box, 200, 0)
+    ours, theirs = [], []
+    for seed in range(seeds):
+        ours.append(crrt_overhead(box, iterations, seed))
+        theirs.append(ompl_overhead(box, iterations, seed))
+    a, b = statistics.median(ours), statistics.median(theirs)
+    print(
+        f"cRRT overhead {1e3 * a:.4f} ms/iteration, OMPL RRT {1e3 * b:.4f} ms/iteration "
+        f"({iterations} iterations, {seeds} seeds, medians): ratio {a / b:.2f} (target <= 1.2)"
+    )
+
+
+def mrrt_on_kick(seeds: int) -> None:
+    try:
+        import robots
+        from robots.demonstrations import load as load_demos
+    except ImportError as e:
+        print(f"mRRT on kick: skipped (robots not importable: {e})")
+        return
+    import torchmanifold
+    from planners import ManifoldRRT, ManifoldRRTConfig, ManifoldRRTConnect, neighbour_step_size
+
+    robot = robots.load()
+    ev = robots.RolloutEvaluator(robot, robots.RolloutConfig(nthread=1))
+    demos = load_demos("kick")
+    trajs = [torch.tensor(t) for t in demos.trajectories]
+    model, _ = torchmanifold.fit_lsml(trajs)
+    dx = neighbour_step_size(model, trajs)
+    allq = np.concatenate(demos.trajectories)
+    lo, hi = allq.min(0), allq.max(0)
+    pad = np.maximum(0.5 * (hi - lo), 0.1)
+    box = np.maximum(lo - pad, robot.planning_lower), np.minimum(hi + pad, robot.planning_upper)
+    t = lambda v: torch.as_tensor(v, dtype=torch.float64)  # noqa: E731
+    problem = PlanningProblem(t(demos.start), t(demos.goal), t(box[0]), t(box[1]), dx)
+    stats = {"mRRT": [], "mRRT-Connect": []}
+    for seed in range(seeds):
+        for name in stats:
+            cfg = ManifoldRRTConfig(
+                step_size=dx, max_iterations=3000, seed=seed, manifold_tolerance=0.05
+            )
+            cls = ManifoldRRT if name == "mRRT" else ManifoldRRTConnect
+            stats[name].append(cls(problem, ev, model, cfg).solve().metrics)
+    for name, ms in stats.items():
+        wall = sum(m.wall_time_s for m in ms)
+        ev_t = sum(m.evaluator_time_s for m in ms)
+        per_iter = (wall - ev_t) / sum(m.iterations for m in ms)
+        per_exp = ev_t / max(1, sum(m.n_samples for m in ms))
+        print(
+            f"{name} on kick, {len(ms)} runs: {1e3 * per_iter:.3f} ms overhead per iteration, "
+            f"{1e3 * per_exp:.3f} ms per expansion: ratio {per_iter / per_exp:.3f} "
+            "(target <= 0.25 for mRRT)"
+        )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--iterations", type=int, default=3000)
+    ap.add_argument("--skip-kick", action="store_true", help="only cRRT against OMPL")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    crrt_against_ompl(args.seeds, args.iterations)
+    if not args.skip_kick:
+        mrrt_on_kick(args.seeds)
+
+
+if __name__ == "__main__":
+    main()
