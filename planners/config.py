@@ -41,8 +41,10 @@ class RRTConfig:
             ``time_limit``); None = no time budget. One evaluation is not interrupted: to bound
             it, wrap the evaluator in :class:`planners.TimeoutEvaluator`.
         nearest_index: how the nearest vertex is found: "kdtree" (an incremental KD-tree as
-            candidate filter, sublinear in the tree size, where the space has one) or
-            "linear" (the reference scan). Both give the same answers, ties included
+            candidate filter, sublinear in the tree size, where the space has one), "linear"
+            (the reference scan) or "auto", the default (the one measured faster for the
+            space: the KD-tree in front of mRRT's snakes on the compiled path, the linear
+            screen for cRRT). All give the same answers, ties included
             (:mod:`planners.nearest`), so the same trees.
         shortcut: shortcut a found path after the solve (:func:`planners.shortcut_path`),
             with this many attempts; 0 (the default) leaves the path as grown.
@@ -56,7 +58,7 @@ class RRTConfig:
     norm: int = 1
     seed: int = 0
     max_time_s: float | None = None
-    nearest_index: str = "kdtree"
+    nearest_index: str = "auto"
     shortcut: int = 0
 
     def __post_init__(self) -> None:
@@ -78,9 +80,9 @@ class RRTConfig:
             raise InvalidConfigError(f"seed must be an integer in [0, 2**63); got {self.seed!r}")
         if self.max_time_s is not None:
             _check_positive("max_time_s", self.max_time_s)
-        if self.nearest_index not in ("kdtree", "linear"):
+        if self.nearest_index not in ("auto", "kdtree", "linear"):
             raise InvalidConfigError(
-                f"nearest_index must be 'kdtree' or 'linear'; got {self.nearest_index!r}"
+                f"nearest_index must be 'auto', 'kdtree' or 'linear'; got {self.nearest_index!r}"
             )
         _check_count("shortcut", self.shortcut, minimum=0)
 

@@ -8,6 +8,7 @@ backend takes the same arrays.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -17,7 +18,7 @@ import torch
 from .exceptions import InvalidConfigError
 from .nearest import ChordKDIndex, LinearIndex, NearestIndex, VectorKDIndex, torch_settle
 
-INDEX_KINDS = ("kdtree", "linear")
+INDEX_KINDS = ("auto", "kdtree", "linear")
 
 
 @dataclass
@@ -66,10 +67,11 @@ class Space(ABC):
         """The point to grow toward from a random point; None discards the iteration."""
         return q_rand
 
-    def index(self, kind: str = "kdtree") -> NearestIndex:
+    def index(self, kind: str = "auto") -> NearestIndex:
         """A nearest-vertex index of one growing vertex set (:mod:`planners.nearest`):
-        "linear" (the reference, :meth:`nearest` itself) or "kdtree" (sublinear where this
-        space has one, with the same answers; else the linear one)."""
+        "linear" (the reference, :meth:`nearest` itself), "kdtree" (an incremental KD-tree
+        where this space has one, else the linear one) or "auto" (the one measured faster for
+        this space; ``benchmarks/bench_planner_scaling.py``). All give the same answers."""
         return LinearIndex(self)
 
 
@@ -101,6 +103,7 @@ class VectorSpace(Space):
         self._buf: np.ndarray | None = None  # the buffer whose rows' squared norms are cached
         self._sq = np.empty(256)
         self._n = 0  # rows of _buf whose squared norms are in _sq
+        self._sq_max = 0.0  # their largest
 
     def distances_torch(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         """The metric in torch: (N, D), (N, D) or (D,) -> (N,) or ()."""
@@ -130,13 +133,16 @@ class VectorSpace(Space):
         base = nodes.base if nodes.base is not None else nodes
         n = len(nodes)
         if base is not self._buf or self._n > n or not nodes.flags.c_contiguous:
-            self._buf, self._n = base, 0
+            self._buf, self._n, self._sq_max = base, 0, 0.0
         if len(self._sq) < n:
             self._sq = np.concatenate([self._sq[: self._n], np.empty(max(n, 2 * len(self._sq)))])
         k = self._n
         if k < n:
             new = nodes[k:]
             self._sq[k:n] = (new * new) @ self._w2
+            m = float(self._sq[k:n].max())
+            if math.isnan(m) or m > self._sq_max:  # NaN sticks, as in np.max
+                self._sq_max = m
             self._n = n
         return self._sq[:n]
 
@@ -149,7 +155,7 @@ class VectorSpace(Space):
                 wq = self._w2 * query
                 d = sq - 2.0 * (nodes @ wq)
                 lo = float(d.min())
-                margin = 1e-9 * (float(sq.max()) + float(query @ wq)) + 1e-300
+                margin = 1e-9 * (self._sq_max + float(query @ wq)) + 1e-300
             else:
                 d = np.abs(nodes - query) @ self.weights
                 lo = float(d.min())
@@ -164,7 +170,10 @@ class VectorSpace(Space):
         (K,) (ascending indices into ``nodes`` (N, D))."""
         return torch_settle(self, query, nodes, near)
 
-    def index(self, kind="kdtree"):
+    def index(self, kind="auto"):
+        # "auto" is the linear screen: in cRRT's 10-D boxes random queries lie far from the
+        # tree, where a KD-tree prunes little; one matrix-vector product over the vertices
+        # was as fast up to 20k vertices (norm 2)
         return VectorKDIndex(self) if kind == "kdtree" else LinearIndex(self)
 
     def steer(self, near, nodes, query, dx):
@@ -312,8 +321,8 @@ class CompiledLSMLSpace(ManifoldSpace):
         cfg = getattr(self._cm, "snake_config", None)  # a stand-in without one: linear search
         return 0 if cfg is None else int(cfg.n_candidates)
 
-    def index(self, kind="kdtree"):
-        return ChordKDIndex(self) if kind == "kdtree" else LinearIndex(self)
+    def index(self, kind="auto"):
+        return LinearIndex(self) if kind == "linear" else ChordKDIndex(self)
 
     def walk(self, path, dx):
         return np.asarray(self._cm.walk(path, dx), dtype=np.float64)

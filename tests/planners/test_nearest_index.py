@@ -83,8 +83,9 @@ def test_crrt_grows_the_same_tree_with_either_index(norm):
         tolerance=1e-6,
     )
     trees = []
-    for kind in ("linear", "kdtree"):
+    for kind in ("linear", "kdtree", "auto"):
         cfg = RRTConfig(step_size=0.2, max_iterations=600, norm=norm, nearest_index=kind)
         trees.append(RRT(problem, FreeEvaluator(), cfg).solve())
-    assert trees[0].vertices.tolist() == trees[1].vertices.tolist()
-    assert trees[0].parents.tolist() == trees[1].parents.tolist()
+    for other in trees[1:]:
+        assert other.vertices.tolist() == trees[0].vertices.tolist()
+        assert other.parents.tolist() == trees[0].parents.tolist()
