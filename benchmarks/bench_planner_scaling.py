@@ -5,10 +5,13 @@ Each planner grows one tree (two for the Connect planners) on the kick manifold'
 0 and a goal tolerance so small that no single-tree run stops. The evaluator is cheap and
 always valid for the single-tree planners; for the Connect planners it refuses every edge that
 crosses a thin slab between start and goal (one comparison), so that the trees cannot join and
-grow to full size. A termination condition stamps the clock before every iteration; the cost
+grow to full size. A termination condition stamps the process's CPU clock (other processes'
+load does not count) before every iteration; the cost
 per iteration at tree size N is the median of the iterations that ran while the tree(s) held
-N +- 5 % vertices (both trees together for Connect), less the evaluator's time. Both nearest-vertex indices ("kdtree", the
-default, and "linear", the reference) run in the same process, interleaved per planner.
+N +- 5 % vertices (both trees together for Connect), less the evaluator's time. Both
+nearest-vertex indices, "kdtree" and "linear" (the reference), run in the same process, one
+after the other per planner ("auto", the default, is the KD-tree for mRRT and the linear
+screen for cRRT).
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_planner_scaling.py [--max-size 20000]
 """
@@ -50,7 +53,7 @@ class Stamps(Termination):
         self.n, self.t, self.samples, self.size = n, [], [], []
 
     def check(self, progress):
-        self.t.append(time.perf_counter())
+        self.t.append(time.process_time())
         self.samples.append(progress.n_samples)
         self.size.append(progress.tree_size)
         return PlanStatus.SAMPLE_LIMIT if progress.tree_size >= self.n else None
@@ -65,13 +68,13 @@ class CheapEvaluator:
         self.seconds = 0.0
 
     def evaluate(self, q_from, q_to):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         ok = torch.ones(len(q_from), dtype=torch.bool)
         if self.normal is not None:
             a, b = q_from @ self.normal - self.wall, q_to @ self.normal - self.wall
             ok = (a * b) > 0
         res = EvaluationResult(ok, ["ok" if v else "wall" for v in ok.tolist()])
-        self.seconds += time.perf_counter() - t0
+        self.seconds += time.process_time() - t0
         return res
 
 
@@ -134,18 +137,15 @@ def main() -> None:
     for name in args.planners:
         for index in args.indices:
             grow(name, model, index, 300, dx)
-    table = {}
+    print("CPU ms per iteration (overhead, evaluator time removed) at tree size (vertices)")
+    print("planner       index   " + "".join(f"{s:>9d}" for s in sizes) + "   20k/1k", flush=True)
     for name in args.planners:
         for index in args.indices:
             t, samples, size, per_eval = grow(name, model, index, int(sizes[-1] * 1.06) + 10, dx)
-            table[name, index] = [at_size(t, samples, size, s, per_eval) for s in sizes]
-    head = "planner       index   " + "".join(f"{s:>9d}" for s in sizes) + "   20k/1k"
-    print("ms per iteration (overhead, evaluator time removed) at tree size (vertices)")
-    print(head)
-    for (name, index), row in table.items():
-        ratio = row[-1] / row[1] if len(row) > 1 and row[1] > 0 else float("nan")
-        cells = "".join(f"{1e3 * v:9.3f}" for v in row)
-        print(f"{name:13s} {index:7s} {cells}   {ratio:6.2f}")
+            row = [at_size(t, samples, size, s, per_eval) for s in sizes]
+            ratio = row[-1] / row[1] if len(row) > 1 and row[1] > 0 else float("nan")
+            cells = "".join(f"{1e3 * v:9.3f}" for v in row)
+            print(f"{name:13s} {index:7s} {cells}   {ratio:6.2f}", flush=True)
     print("target: 20k/1k <= 1.5 for cRRT and mRRT with the kdtree index")
 
 
