@@ -7,7 +7,8 @@
    small that no run stops, for the same number of iterations. Both call the same Python
    evaluator (always valid, its time measured inside it): OMPL through a MotionValidator that
    hands it the two states as (1, D) tensors, as an adapter must. Overhead = (wall time -
-   evaluator time) / iterations; seeds interleaved, medians printed with their ratio.
+   evaluator time) / iterations, in the process's CPU time (other processes' load does not
+   count); seeds interleaved, medians printed with their ratio.
 2. mRRT (and mRRT-Connect) on whole kick runs, as Table 1 plans them (the shipped
    demonstrations, the default LSML, a MuJoCo ``RolloutEvaluator`` with nthread 1): overhead
    per iteration against the evaluator time per expansion of the same runs. Needs ``robots``.
@@ -38,11 +39,11 @@ class TimedFree:
         self.seconds, self.calls = 0.0, 0
 
     def evaluate(self, q_from, q_to):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         n = len(q_from)
         res = EvaluationResult(torch.ones(n, dtype=torch.bool), ["ok"] * n)
         self.calls += n
-        self.seconds += time.perf_counter() - t0
+        self.seconds += time.process_time() - t0
         return res
 
 
@@ -70,9 +71,9 @@ def crrt_overhead(box, iterations: int, seed: int) -> float:
     ev = TimedFree()
     problem = PlanningProblem(start, goal, lo, hi, 1e-12)
     cfg = RRTConfig(step_size=DX, goal_bias=0.0, max_iterations=iterations, norm=2, seed=seed)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     res = RRT(problem, ev, cfg).solve()
-    wall = time.perf_counter() - t0
+    wall = time.process_time() - t0
     assert res.metrics.iterations == iterations
     return (wall - ev.seconds) / iterations
 
@@ -119,9 +120,9 @@ def ompl_overhead(box, iterations: int, seed: int) -> float:
     planner.setGoalBias(0.0)
     planner.setProblemDefinition(pdef)
     planner.setup()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     planner.solve(ob.PlannerTerminationCondition(lambda: mv.n >= iterations))
-    wall = time.perf_counter() - t0
+    wall = time.process_time() - t0
     return (wall - ev.seconds) / max(1, mv.n)
 
 
