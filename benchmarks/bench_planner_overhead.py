@@ -179,12 +179,14 @@ def mrrt_on_kick(seeds: int) -> None:
     for name, ms in stats.items():
         wall = sum(m.wall_time_s for m in ms)
         ev_t = sum(m.evaluator_time_s for m in ms)
-        per_iter = (wall - ev_t) / sum(m.iterations for m in ms)
-        per_exp = ev_t / max(1, sum(m.n_samples for m in ms))
+        n_iter, n_exp = sum(m.iterations for m in ms), max(1, sum(m.n_samples for m in ms))
+        per_iter, per_sample, per_exp = (wall - ev_t) / n_iter, (wall - ev_t) / n_exp, ev_t / n_exp
         print(
-            f"{name} on kick, {len(ms)} runs: {1e3 * per_iter:.3f} ms overhead per iteration, "
-            f"{1e3 * per_exp:.3f} ms per expansion: ratio {per_iter / per_exp:.3f} "
-            "(target <= 0.25 for mRRT)"
+            f"{name} on kick, {len(ms)} runs, {n_iter} iterations, {n_exp} expansions: "
+            f"{1e3 * per_exp:.3f} ms per expansion; overhead {1e3 * per_iter:.3f} ms per "
+            f"iteration (ratio {per_iter / per_exp:.3f}, target <= 0.25 for mRRT), "
+            f"{1e3 * per_sample:.3f} ms per expansion (ratio {per_sample / per_exp:.3f}; a "
+            "Connect iteration extends many times)"
         )
 
 
