@@ -138,7 +138,7 @@ def main() -> None:
         for index in args.indices:
             grow(name, model, index, 300, dx)
     print("CPU ms per iteration (overhead, evaluator time removed) at tree size (vertices)")
-    print("planner       index   " + "".join(f"{s:>9d}" for s in sizes) + "   20k/1k", flush=True)
+    print("planner       index   " + "".join(f"{s:>9d}" for s in sizes) + "  last/1k", flush=True)
     for name in args.planners:
         for index in args.indices:
             t, samples, size, per_eval = grow(name, model, index, int(sizes[-1] * 1.06) + 10, dx)
