@@ -8,6 +8,7 @@ backend takes the same arrays.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -15,6 +16,9 @@ import numpy as np
 import torch
 
 from .exceptions import InvalidConfigError
+from .nearest import ChordKDIndex, LinearIndex, NearestIndex, VectorKDIndex, torch_settle
+
+INDEX_KINDS = ("auto", "kdtree", "linear")
 
 
 @dataclass
@@ -63,6 +67,13 @@ class Space(ABC):
         """The point to grow toward from a random point; None discards the iteration."""
         return q_rand
 
+    def index(self, kind: str = "auto") -> NearestIndex:
+        """A nearest-vertex index of one growing vertex set (:mod:`planners.nearest`):
+        "linear" (the reference, :meth:`nearest` itself), "kdtree" (an incremental KD-tree
+        where this space has one, else the linear one) or "auto" (the one measured faster for
+        this space; ``benchmarks/bench_planner_scaling.py``). All give the same answers."""
+        return LinearIndex(self)
+
 
 class VectorSpace(Space):
     r"""The box of cRRT with the metric :math:`\sum_i w_i |a_i - b_i|` (``norm=1``) or
@@ -92,6 +103,7 @@ class VectorSpace(Space):
         self._buf: np.ndarray | None = None  # the buffer whose rows' squared norms are cached
         self._sq = np.empty(256)
         self._n = 0  # rows of _buf whose squared norms are in _sq
+        self._sq_max = 0.0  # their largest
 
     def distances_torch(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         """The metric in torch: (N, D), (N, D) or (D,) -> (N,) or ()."""
@@ -99,7 +111,18 @@ class VectorSpace(Space):
         return diff.sum(-1) if self.norm == 1 else torch.linalg.vector_norm(diff, 2, -1)
 
     def distance(self, a, b):
-        return float(self.distances_torch(torch.from_numpy(a), torch.from_numpy(b)))
+        return float(self._reduce(self._weighted_diff(a, b)))
+
+    def _weighted_diff(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """|a - b| * w elementwise in NumPy: (N, D) or (D,). Each element is one correctly
+        rounded IEEE operation, so it equals torch's bit for bit; only the reduction must be
+        torch's (its summation order differs from NumPy's)."""
+        return np.abs(a - b) * self.weights
+
+    def _reduce(self, diff: np.ndarray) -> torch.Tensor:
+        """The torch reduction of :meth:`distances_torch` over the last axis of ``diff``."""
+        t = torch.from_numpy(diff)
+        return t.sum(-1) if self.norm == 1 else torch.linalg.vector_norm(t, 2, -1)
 
     def screen(self, a: np.ndarray, b: np.ndarray) -> float:
         """:meth:`distance` in NumPy: equal to it within a relative 1e-13 (not bit-equal)."""
@@ -110,13 +133,16 @@ class VectorSpace(Space):
         base = nodes.base if nodes.base is not None else nodes
         n = len(nodes)
         if base is not self._buf or self._n > n or not nodes.flags.c_contiguous:
-            self._buf, self._n = base, 0
+            self._buf, self._n, self._sq_max = base, 0, 0.0
         if len(self._sq) < n:
             self._sq = np.concatenate([self._sq[: self._n], np.empty(max(n, 2 * len(self._sq)))])
         k = self._n
         if k < n:
             new = nodes[k:]
             self._sq[k:n] = (new * new) @ self._w2
+            m = float(self._sq[k:n].max())
+            if math.isnan(m) or m > self._sq_max:  # NaN sticks, as in np.max
+                self._sq_max = m
             self._n = n
         return self._sq[:n]
 
@@ -129,7 +155,7 @@ class VectorSpace(Space):
                 wq = self._w2 * query
                 d = sq - 2.0 * (nodes @ wq)
                 lo = float(d.min())
-                margin = 1e-9 * (float(sq.max()) + float(query @ wq)) + 1e-300
+                margin = 1e-9 * (self._sq_max + float(query @ wq)) + 1e-300
             else:
                 d = np.abs(nodes - query) @ self.weights
                 lo = float(d.min())
@@ -137,12 +163,18 @@ class VectorSpace(Space):
             near = np.flatnonzero(d <= lo + margin)  # every vertex that may be least in torch
         if len(near) == 0:  # the screen overflowed (coordinates near 1e154): settle all in torch
             near = np.arange(len(nodes))
-        if len(near) == 1:
-            i = int(near[0])
-            return Nearest(i, self.distance(nodes[i], query))
-        exact = self.distances_torch(torch.from_numpy(nodes[near]), torch.from_numpy(query))
-        k = int(exact.argmin())
-        return Nearest(int(near[k]), float(exact[k]))
+        return self.settle(query, nodes, near)
+
+    def settle(self, query: np.ndarray, nodes: np.ndarray, near: np.ndarray) -> Nearest:
+        """The first vertex of least torch distance to ``query`` (D,) among the rows ``near``
+        (K,) (ascending indices into ``nodes`` (N, D))."""
+        return torch_settle(self, query, nodes, near)
+
+    def index(self, kind="auto"):
+        # "auto" is the linear screen: in cRRT's 10-D boxes random queries lie far from the
+        # tree, where a KD-tree prunes little; one matrix-vector product over the vertices
+        # was as fast up to 20k vertices (norm 2)
+        return VectorKDIndex(self) if kind == "kdtree" else LinearIndex(self)
 
     def steer(self, near, nodes, query, dx):
         if near.distance <= dx:
@@ -282,6 +314,15 @@ class CompiledLSMLSpace(ManifoldSpace):
     def nearest(self, query, nodes):
         i, length, path = self._cm.nearest(query, np.ascontiguousarray(nodes))
         return Nearest(int(i), float(length), np.asarray(path, dtype=np.float64))
+
+    @property
+    def n_candidates(self) -> int:
+        """Chord-nearest candidates of each geodesic nearest query (0: all vertices)."""
+        cfg = getattr(self._cm, "snake_config", None)  # a stand-in without one: linear search
+        return 0 if cfg is None else int(cfg.n_candidates)
+
+    def index(self, kind="auto"):
+        return LinearIndex(self) if kind == "linear" else ChordKDIndex(self)
 
     def walk(self, path, dx):
         return np.asarray(self._cm.walk(path, dx), dtype=np.float64)
