@@ -45,12 +45,17 @@ class PlannerSpec:
         connects_goal: a single-tree planner that stops at the first vertex satisfying the
             goal; that vertex is connected to the goal configuration as cRRT does. The
             bidirectional planners root their goal tree at the goal configuration instead.
+        directional: OMPL's source judges every edge it returns in the direction of motion
+            (single trees; RRTConnect's and BiTRRT's goal trees in reverse). Where not
+            (BKPIECE1 judges goal-tree edges away from the goal), a path's edges are judged
+            again forward after the solve, and a run whose path fails that is no success.
     """
 
     ompl_class: str
     display: str
     projected: bool = False
     connects_goal: bool = False
+    directional: bool = True
 
 
 PLANNERS = MappingProxyType(
@@ -58,7 +63,7 @@ PLANNERS = MappingProxyType(
         "ompl-rrt": PlannerSpec("RRT", "OMPL-RRT", connects_goal=True),
         "ompl-rrtconnect": PlannerSpec("RRTConnect", "OMPL-RRTConnect"),
         "ompl-kpiece1": PlannerSpec("KPIECE1", "OMPL-KPIECE1", connects_goal=True),
-        "ompl-bkpiece1": PlannerSpec("BKPIECE1", "OMPL-BKPIECE1"),
+        "ompl-bkpiece1": PlannerSpec("BKPIECE1", "OMPL-BKPIECE1", directional=False),
         "ompl-bitrrt": PlannerSpec("BiTRRT", "OMPL-BiTRRT"),
         "ompl-projected-rrt": PlannerSpec(
             "RRT", "OMPL-Projected-RRT", projected=True, connects_goal=True
@@ -85,7 +90,7 @@ def planner_spec(name: str, projected: bool = False) -> PlannerSpec:
     if spec is not None:
         return spec
     prefix = "OMPL-Projected-" if projected else "OMPL-"
-    return PlannerSpec(name, prefix + name, projected=projected)
+    return PlannerSpec(name, prefix + name, projected=projected, directional=False)
 
 
 @contextmanager
@@ -269,7 +274,9 @@ class ProjectedOMPLPlanner(OMPLPlanner):
         stream: RandomStream | None = None,
     ) -> None:
         if constraint is None:
-            raise InvalidConfigError("constraint must be an AnalyticConstraint; got None")
+            raise InvalidConfigError(
+                f"planner {planner!r} plans on a constraint: pass an AnalyticConstraint"
+            )
         super().__init__(problem, evaluator, config, planner, stream, constraint)
 
 
