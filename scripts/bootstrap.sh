@@ -11,7 +11,7 @@ if [ -f "$stamp" ]; then exit 0; fi
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
 "$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null
 "$VENV/bin/python" -m pip install -q "torch==2.13.0"
-"$VENV/bin/python" -m pip install -q -e ".[dev,notebooks,distributed,viewer]"
+"$VENV/bin/python" -m pip install -q -e ".[dev,notebooks,distributed,viewer,ompl]"
 # Headless rendering uses MuJoCo's EGL backend on Mesa's software renderer.
 if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then
   if command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
