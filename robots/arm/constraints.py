@@ -36,31 +36,34 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 
 class _ToolFrame:
-    """The tool site's height, frame and Jacobians at configurations, on a MjData of its own
-    (so that the arm's and the evaluator's are never disturbed)."""
+    """The tool site's height, rotation and Jacobians at a configuration, on a MjData of its
+    own (the arm's and the evaluator's are never disturbed). A projection asks for F and J at
+    the same point in turn, so the last point's kinematics are kept."""
 
     def __init__(self, arm: Arm) -> None:
         self.arm = arm
         self.data = mujoco.MjData(arm.model)
-        self.jp = np.zeros((3, arm.model.nv))
-        self.jr = np.zeros((3, arm.model.nv))
+        self._jp = np.zeros((3, arm.model.nv))
+        self._jr = np.zeros((3, arm.model.nv))
+        self._key: bytes | None = None
 
-    def pose(self, q: np.ndarray) -> tuple[float, np.ndarray]:
-        """The tool height [m] and its (3, 3) rotation at q (7,) [rad]."""
-        m, d, s = self.arm.model, self.data, self.arm.tool_site
-        d.qpos[self.arm.qpos_index] = q
-        mujoco.mj_kinematics(m, d)
-        return float(d.site_xpos[s][2]), d.site_xmat[s].reshape(3, 3).copy()
-
-    def jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The (3, 7) positional and angular site Jacobians and the (3, 3) rotation at q."""
-        m, d, s = self.arm.model, self.data, self.arm.tool_site
-        d.qpos[self.arm.qpos_index] = q
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        mujoco.mj_jacSite(m, d, self.jp, self.jr, s)
-        dofs = self.arm.dof_index
-        return self.jp[:, dofs].copy(), self.jr[:, dofs].copy(), d.site_xmat[s].reshape(3, 3)
+    def at(self, q: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """At q (7,) [rad]: the tool height [m], its (3, 3) rotation, and the (3, 7)
+        positional [m/rad] and angular [rad/rad] site Jacobians."""
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        key = q.tobytes()
+        if key != self._key:
+            m, d, s, arm = self.arm.model, self.data, self.arm.tool_site, self.arm
+            d.qpos[arm.qpos_index] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            mujoco.mj_jacSite(m, d, self._jp, self._jr, s)
+            self._z = float(d.site_xpos[s][2])
+            self._rot = d.site_xmat[s].reshape(3, 3).copy()
+            self._jpd = self._jp[:, arm.dof_index].copy()
+            self._jrd = self._jr[:, arm.dof_index].copy()
+            self._key = key
+        return self._z, self._rot, self._jpd, self._jrd
 
 
 def carry_constraint(arm: Arm, tolerance: float = TOLERANCE) -> AnalyticConstraint:
@@ -68,10 +71,10 @@ def carry_constraint(arm: Arm, tolerance: float = TOLERANCE) -> AnalyticConstrai
     frame = _ToolFrame(arm)
 
     def function(q: np.ndarray) -> np.ndarray:
-        return frame.pose(q)[1][:2, 2].copy()
+        return frame.at(q)[1][:2, 2].copy()
 
     def jacobian(q: np.ndarray) -> np.ndarray:
-        _, jr, rot = frame.jacobians(q)
+        _, rot, _, jr = frame.at(q)
         return (jr.T @ _skew(rot[:, 2])).T[:2]  # d a / dq_j = w_j x a
 
     return AnalyticConstraint(
@@ -87,12 +90,12 @@ def wipe_constraint(arm: Arm, task: ArmTask, tolerance: float = TOLERANCE) -> An
     r0 = tool_rotation(arm)
 
     def function(q: np.ndarray) -> np.ndarray:
-        z, rot = frame.pose(q)
+        z, rot, _, _ = frame.at(q)
         e = 0.5 * sum(rot[:, c] @ _skew(r0[:, c]) for c in range(3))  # sum_c r_c x r0_c
         return np.concatenate([[z - z0], e])
 
     def jacobian(q: np.ndarray) -> np.ndarray:
-        jp, jr, rot = frame.jacobians(q)
+        _, rot, jp, jr = frame.at(q)
         de = np.zeros((arm.dim, 3))
         for c in range(3):
             dr = jr.T @ _skew(rot[:, c])  # (7, 3): d r_c / dq_j = w_j x r_c
