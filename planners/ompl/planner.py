@@ -33,6 +33,10 @@ from ._import import OMPLUnavailableError, ompl_modules, ompl_version
 from .config import OMPLConfig
 from .constraint import AnalyticConstraint
 
+SCREEN_RTOL = 1e-9
+"""Slack of the goal screen (as cRRT's): far above the relative 1e-12 by which a goal's
+:meth:`~planners.Goal.screen` may differ from its lower bound."""
+
 
 @dataclass(frozen=True)
 class PlannerSpec:
@@ -435,7 +439,11 @@ class _Run:
         """OMPL's distanceGoal: 0 for a vertex that satisfies the goal (and, for a
         single-tree planner, connects to its configuration), else >= the tolerance."""
         q = self._q(y)
-        d = self.goal.distance(q, self.p.space)
+        space = self.p.space
+        screen = self.goal.screen(q, space)  # cRRT's order: the cheap estimate first
+        if screen > self.tol * (1 + SCREEN_RTOL):
+            return screen
+        d = self.goal.distance(q, space)
         if d > self.tol:
             return d
         if not self.goal.accept(q):
