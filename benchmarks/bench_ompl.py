@@ -5,7 +5,8 @@
    the same Python evaluator (``RegionEvaluator``, 5 checks per edge); the goal sits inside an
    obstacle shell, so every run does exactly ``--iterations`` iterations. Overhead = (wall time
    - time inside the evaluator) / iterations. The two planners alternate within each seed (in
-   one process, OMP_NUM_THREADS=1), and the ratio is the median over seeds. Problems: a 2-D
+   one process, OMP_NUM_THREADS=1), each keeps its least overhead of ``--reps`` runs (the
+   same tree each time), and the ratio is the median over seeds. Problems: a 2-D
    and a 10-D box, and with ``--arm`` the arm's carry query with the arm's MuJoCo evaluator.
 2. ``--table``: success, median samples and median planning time over seeds for cRRT,
    cRRT-Connect and the OMPL planners on a 2-D wall and a 10-D slab with a hole, and on the
@@ -88,20 +89,23 @@ def ompl_run(name, prob, ev, step, seed, iters, constraint=None):
     return make_planner(name, prob, ev, cfg, constraint=constraint).solve()
 
 
-def overhead_ratio(label, prob, make_ev, step, iters, seeds) -> None:
+def overhead_ratio(label, prob, make_ev, step, iters, seeds, reps) -> None:
+    """Per seed, each planner's least overhead over ``reps`` alternating runs (the same tree
+    each time: the least is the run the machine's load disturbed least), and their ratio."""
     ratios, ours, theirs = [], [], []
     for seed in seeds:
-        runs = {}
-        order = ("crrt", "ompl") if seed % 2 == 0 else ("ompl", "crrt")
-        for who in order:
-            ev = make_ev()
-            if who == "crrt":
-                runs[who] = crrt_run(prob, ev, step, seed, iters)
-            else:
-                runs[who] = ompl_run("ompl-rrt", prob, ev, step, seed, iters)
-        for r in runs.values():
-            assert r.metrics.iterations == iters and not r.success, "the goal must be unreachable"
-        a, b = overhead(runs["crrt"]), overhead(runs["ompl"])
+        best = {"crrt": math.inf, "ompl": math.inf}
+        for rep in range(reps):
+            order = ("crrt", "ompl") if (seed + rep) % 2 == 0 else ("ompl", "crrt")
+            for who in order:
+                ev = make_ev()
+                if who == "crrt":
+                    r = crrt_run(prob, ev, step, seed, iters)
+                else:
+                    r = ompl_run("ompl-rrt", prob, ev, step, seed, iters)
+                assert r.metrics.iterations == iters and not r.success, "the goal is reachable"
+                best[who] = min(best[who], overhead(r))
+        a, b = best["crrt"], best["ompl"]
         ours.append(a)
         theirs.append(b)
         ratios.append(a / b)
@@ -155,14 +159,14 @@ def section_overhead(args) -> None:
         overhead_ratio(
             f"{dim}-D box, goal in a shell", prob,
             lambda p=prob: RegionEvaluator(shell(p.goal_configuration)),
-            0.1 if dim == 2 else 0.2, args.iterations, seeds,
+            0.1 if dim == 2 else 0.2, args.iterations, seeds, args.reps,
         )  # fmt: skip
     if args.arm:
         _, _, prob, make_ev, _ = arm_carry()
         goal = prob.goal_configuration
         overhead_ratio(
             "arm carry (MuJoCo collision evaluator), goal refused", prob,
-            lambda: _Unreachable(make_ev(), goal, 0.3), 0.2, args.arm_iterations, seeds,
+            lambda: _Unreachable(make_ev(), goal, 0.3), 0.2, args.arm_iterations, seeds, 1,
         )  # fmt: skip
     print()
 
@@ -256,6 +260,7 @@ def main(argv=None) -> int:
     ap.add_argument("--iterations", type=int, default=2000, help="iterations per box run")
     ap.add_argument("--arm-iterations", type=int, default=150, help="iterations per arm run")
     ap.add_argument("--seeds", type=int, default=5, help="seeds of the overhead ratio")
+    ap.add_argument("--reps", type=int, default=3, help="alternating runs per seed (least kept)")
     ap.add_argument("--table", action="store_true", help="also print the planner table")
     ap.add_argument("--table-seeds", type=int, default=10, help="seeds of the planner table")
     ap.add_argument("--arm", action="store_true", help="also measure on the arm's carry task")

@@ -13,6 +13,7 @@ planner is a function here and an entry in :data:`PLANNERS`.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from types import MappingProxyType
 
 import torchmanifold
@@ -93,8 +94,32 @@ def mrrt_connect(problem, evaluator, setup, settings, seed: int, models: dict):
     return ManifoldRRTConnect(problem, evaluator, model, mc).solve()
 
 
+def ompl(name: str, problem, evaluator, setup, settings, seed: int, models: dict):
+    """OMPL's planner ``name`` (``planners.ompl``; the [ompl] extra, else a clear error) with
+    cRRT's step, goal bias, budgets and seed, in the weighted Euclidean metric (cRRT's norm 2)."""
+    from planners.ompl import OMPLConfig, make_planner
+
+    cfg = OMPLConfig(
+        step_size=settings.step_scale * setup.step_size,
+        goal_bias=settings.goal_bias,
+        max_iterations=settings.max_iterations,
+        seed=seed,
+        max_time_s=settings.max_time_s,
+    )
+    return make_planner(name, problem, evaluator, cfg).solve()
+
+
 PLANNERS = MappingProxyType(
     {"cRRT": crrt, "mRRT": mrrt, "cRRT-Connect": crrt_connect, "mRRT-Connect": mrrt_connect}
+    | {
+        display: partial(ompl, name)
+        for name, display in (
+            ("ompl-rrt", "OMPL-RRT"),
+            ("ompl-rrtconnect", "OMPL-RRTConnect"),
+            ("ompl-kpiece1", "OMPL-KPIECE1"),
+            ("ompl-bitrrt", "OMPL-BiTRRT"),
+        )
+    }
 )
 """The planners of the experiments, by name (read-only)."""
 

@@ -18,6 +18,10 @@ PLANNER_NAMES = MappingProxyType(
         "mrrt": "mRRT",
         "crrt-connect": "cRRT-Connect",
         "mrrt-connect": "mRRT-Connect",
+        "ompl-rrt": "OMPL-RRT",
+        "ompl-rrtconnect": "OMPL-RRTConnect",
+        "ompl-kpiece1": "OMPL-KPIECE1",
+        "ompl-bitrrt": "OMPL-BiTRRT",
     }
 )
 """The command line's spellings of the registered planners (``backends.PLANNERS``; a test keeps

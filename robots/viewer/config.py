@@ -15,7 +15,10 @@ from ..experiments.trial import PlannerSettings
 from ..sim import ExecutionConfig
 from ..task_goals import TaskGoalConfig
 
-PLANNER_NAMES = ("mRRT", "cRRT", "mRRT-Connect", "cRRT-Connect")
+PLANNER_NAMES = (
+    "mRRT", "cRRT", "mRRT-Connect", "cRRT-Connect",
+    "OMPL-RRT", "OMPL-RRTConnect", "OMPL-KPIECE1", "OMPL-BiTRRT",
+)  # fmt: skip
 """The planners a target release can use (names in ``robots.experiments.PLANNERS``)."""
 
 

@@ -273,3 +273,16 @@ def test_a_constraint_on_other_coordinates_is_named():
     with pytest.raises(InvalidConfigError, match="D=3 coordinates; the problem has 2"):
         make_planner("ompl-projected-rrt", problem(), RegionEvaluator(wall),
                      constraint=sphere_constraint())  # fmt: skip
+
+
+def test_the_experiments_registry_runs_an_ompl_planner_with_the_trial_settings():
+    from types import SimpleNamespace
+
+    from robots.experiments import PLANNERS
+
+    settings = SimpleNamespace(step_scale=1.0, goal_bias=0.1, max_iterations=3000,
+                               max_time_s=None)  # fmt: skip
+    run = PLANNERS["OMPL-RRTConnect"]
+    r = run(problem(), RegionEvaluator(wall), SimpleNamespace(step_size=0.1), settings, 3, {})
+    assert r.success and r.planner == "OMPL-RRTConnect"
+    assert {"OMPL-RRT", "OMPL-KPIECE1", "OMPL-BiTRRT"} <= set(PLANNERS)
