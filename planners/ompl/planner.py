@@ -683,6 +683,7 @@ class _Run:
             verts = torch.from_numpy(np.stack([self._q(y) for y in tree[0]]))
             parents = tree[1]
         gdist = self.goal.distance(path[-1].numpy().copy(), self.p.space)
+        success_end = "connected" if self.goal_y is not None else "within tolerance"
         metrics = PlanMetrics(
             path_length=len(path),
             n_samples=self.n_samples,
@@ -706,7 +707,7 @@ class _Run:
             metrics=metrics,
             invalid_reasons=self.reasons,
             planner=self.p.name,
-            end=end if status is not PlanStatus.SUCCESS else "connected",
+            end=end if status is not PlanStatus.SUCCESS else success_end,
         )
 
 

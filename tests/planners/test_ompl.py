@@ -13,6 +13,7 @@ pytest.importorskip("ompl", reason="the optional extra [ompl] is not installed")
 from planners import (  # noqa: E402
     ConfigurationGoal,
     EvaluationResult,
+    Goal,
     InvalidConfigError,
     InvalidProblemError,
     PlanningProblem,
@@ -54,7 +55,7 @@ def problem(goal=None, tol=0.05):
         torch.tensor([0.5, 0.0]) if goal is None else goal,
         -torch.ones(2),
         torch.ones(2),
-        tolerance=None if isinstance(goal, ConfigurationGoal) else tol,
+        tolerance=None if isinstance(goal, Goal) else tol,
     )
 
 
@@ -286,3 +287,21 @@ def test_the_experiments_registry_runs_an_ompl_planner_with_the_trial_settings()
     r = run(problem(), RegionEvaluator(wall), SimpleNamespace(step_size=0.1), settings, 3, {})
     assert r.success and r.planner == "OMPL-RRTConnect"
     assert {"OMPL-RRT", "OMPL-KPIECE1", "OMPL-BiTRRT"} <= set(PLANNERS)
+
+
+class RightEdge(Goal):
+    """A goal region without a configuration: x0 >= 0.8 (distance 0.8 - x0 outside)."""
+
+    def distance(self, q, space):
+        return max(0.0, 0.8 - float(q[0]))
+
+    def sample(self, rng):
+        u = rng.uniform(2)
+        return np.array([0.8 + 0.2 * u[0], -1.0 + 2.0 * u[1]])
+
+
+@pytest.mark.parametrize("name", ["ompl-rrt", "ompl-rrtconnect"])
+def test_a_goal_region_without_a_configuration_is_reached_within_tolerance(name):
+    r = solve(name, RegionEvaluator(wall), prob=problem(RightEdge(0.01)))
+    assert r.success and r.end == "within tolerance"
+    assert r.path[-1, 0] >= 0.8 - 0.01
