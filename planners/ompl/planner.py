@@ -314,7 +314,7 @@ class _Run:
         self.eval_time = 0.0
         self.reasons: Counter = Counter()
         self.judged: set[bytes] = set()  # a.tobytes() + b.tobytes() of edges judged valid
-        self.geodesics: dict[bytes, np.ndarray] = {}  # the same key -> (T, D) steps (projected)
+        self.geodesics: dict[bytes, np.ndarray] = {}  # the same key -> (T, D) judged steps
         self.connections: dict[bytes, np.ndarray | None] = {}  # vertex -> (S, D) to the goal
         self.stop = PlanStatus.ITERATION_LIMIT
         c = p.constraint
@@ -349,19 +349,32 @@ class _Run:
         return True
 
     def check(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Judge the motion a -> b (y coordinates, (D,) each): one sample."""
-        self.n_samples += 1
+        """Judge the motion a -> b (y coordinates, (D,) each).
+
+        A straight motion longer than ``step_size`` (KPIECE1's goal samples and its box of
+        near samples, PRM's edges) is judged as ceil(length / step_size) equal steps in turn,
+        each one sample, so that no edge the evaluator sees is longer than cRRT's; the path
+        then holds the intermediate points. A projected motion is one sample."""
         if self.constraint is not None:
+            self.n_samples += 1
             return self._check_geodesic(a, b)
-        ev = self._evaluate(self._q(a)[None], self._q(b)[None])
-        if not bool(ev.valid[0]):
-            self.n_invalid += 1
-            self.reasons[ev.reasons[0]] += 1
-            return False
+        d = float(np.linalg.norm(b - a))
+        n = max(1, math.ceil(d / self.p.config.step_size * (1 - 1e-12)))
+        pts = [a] + [a + (k / n) * (b - a) for k in range(1, n)] + [b]
         kb = b.tobytes()
+        for x, y in zip(pts[:-1], pts[1:], strict=True):
+            self.n_samples += 1
+            ev = self._evaluate(self._q(x)[None], self._q(y)[None])
+            if not bool(ev.valid[0]):
+                self.n_invalid += 1
+                self.reasons[ev.reasons[0]] += 1
+                return False
         if kb == self.goal_key and a.tobytes() != kb and not self._arrival_ok(ev):
             return False
-        self.judged.add(a.tobytes() + kb)
+        key = a.tobytes() + kb
+        self.judged.add(key)
+        if n > 1:
+            self.geodesics[key] = np.stack(pts)
         return True
 
     def _check_geodesic(self, a: np.ndarray, b: np.ndarray) -> bool:

@@ -150,15 +150,27 @@ def test_a_sample_budget_ends_the_run_at_the_first_iteration_past_it():
     assert r.metrics.n_samples == 25  # RRT judges one motion per iteration (no goal met)
 
 
-def test_steps_are_at_most_the_step_size_in_the_weighted_metric():
+class Lengths:
+    """Records the weighted length of every edge it is asked about."""
+
+    def __init__(self, inner, w):
+        self.inner, self.w, self.lengths = inner, w, []
+
+    def evaluate(self, q_from, q_to):
+        self.lengths += (((q_to - q_from).numpy() * self.w) ** 2).sum(1).tolist()
+        return self.inner.evaluate(q_from, q_to)
+
+
+@pytest.mark.parametrize("name", FLAT)
+def test_no_judged_edge_and_no_path_step_is_longer_than_the_step_size(name):
+    """In the weighted metric; KPIECE1's goal samples and near-sample box are split."""
     w = np.array([3.0, 1.0])
-    r = solve("ompl-rrt", RegionEvaluator(wall), weights=(3.0, 1.0))
-    assert r.success
+    ev = Lengths(RegionEvaluator(wall), w)
+    r = solve(name, ev, weights=(3.0, 1.0), max_iterations=1000)
+    assert r.success or name == "ompl-bkpiece1"  # BKPIECE1 needs more here; its edges count
+    assert max(ev.lengths) <= (0.1 * (1 + 1e-12)) ** 2
     steps = np.sqrt(((np.diff(r.path.numpy(), axis=0) * w) ** 2).sum(1))
-    assert steps.max() <= 0.1 * (1 + 1e-12)
-    v = r.vertices.numpy()
-    tree = np.sqrt((((v[1:] - v[r.parents.numpy()[1:]]) * w) ** 2).sum(1))
-    assert tree.max() <= 0.1 * (1 + 1e-12)
+    assert (steps <= 0.1 * (1 + 1e-12)).all()
 
 
 def test_a_refused_arrival_is_no_success():
