@@ -28,7 +28,9 @@ class OMPLConfig:
 
     Attributes:
         step_size: OMPL's ``range``, the longest expansion [configuration units, the weighted
-            metric]; cRRT's ``step_size``.
+            metric]; cRRT's ``step_size``. A planner whose motions may be longer (KPIECE1's goal
+            samples and its box of near samples, PRM's edges) has each such motion judged as
+            equal straight steps of at most this length.
         goal_bias: probability of sampling the goal, for planners that have one (RRT,
             KPIECE1); OMPL's default is 0.05, cRRT's 0.1.
         max_iterations: budget of planner-loop iterations, counted as evaluations of the
