@@ -77,9 +77,15 @@ PLANNERS = MappingProxyType(
         ),
     }
 )
-"""The OMPL planners by name (read-only). Any other class of ``ompl.geometric`` may be named
-by its class name (e.g. "PRM"); its edges are then all re-judged in the direction of motion
-after the solve where the planner did not judge them so."""
+"""The OMPL planners by name (read-only). Another single-threaded class of ``ompl.geometric``
+may be named by its class name (e.g. "RRTstar", "LBKPIECE1", "BITstar"); its paths' edges are
+then judged again in the direction of motion after the solve where the planner did not judge
+them so. The multi-threaded ones (:data:`THREADED`) are refused."""
+
+
+THREADED = frozenset({"PRM", "PRMstar", "LazyPRM", "LazyPRMstar", "SPARS", "SPARStwo"})
+"""OMPL planners that grow their graph in a second thread: it calls back into Python (our
+evaluator) while ``solve`` holds the interpreter lock, so it would hang; they are refused."""
 
 
 def planner_spec(name: str, projected: bool = False) -> PlannerSpec:
@@ -190,6 +196,12 @@ class OMPLPlanner:
             raise InvalidConfigError(
                 f"planner {planner!r} does not plan on a constraint; name a projected one "
                 f"({', '.join(k for k, s in PLANNERS.items() if s.projected)})"
+            )
+        if self.spec.ompl_class in THREADED:
+            raise InvalidConfigError(
+                f"OMPL's {self.spec.ompl_class} grows its roadmap in a second thread that calls "
+                "the evaluator while solve holds Python's interpreter lock (it would hang); use "
+                "a single-threaded planner such as RRT, RRTConnect, KPIECE1 or RRTstar"
             )
         self._ns = ompl_modules(f"planner {planner!r}")
         if not hasattr(self._ns.og, self.spec.ompl_class):
@@ -754,6 +766,7 @@ def _ompl_constraint(ob, run: _Run):
 
 __all__ = [
     "PLANNERS",
+    "THREADED",
     "PlannerSpec",
     "planner_spec",
     "OMPLPlanner",

@@ -24,6 +24,7 @@ from planners.ompl import (  # noqa: E402
     PLANNERS,
     AnalyticConstraint,
     OMPLConfig,
+    OMPLPlanner,
     OMPLUnavailableError,
     make_planner,
 )
@@ -317,3 +318,15 @@ def test_a_goal_region_without_a_configuration_is_reached_within_tolerance(name)
     r = solve(name, RegionEvaluator(wall), prob=problem(RightEdge(0.01)))
     assert r.success and r.end == "within tolerance"
     assert r.path[-1, 0] >= 0.8 - 0.01
+
+
+def test_another_single_threaded_ompl_planner_runs_by_its_class_name():
+    ev = OneWay()
+    r = OMPLPlanner(problem(), ev, OMPLConfig(step_size=0.1, seed=1), planner="LBKPIECE1").solve()
+    assert r.planner == "OMPL-LBKPIECE1"
+    assert not r.success or (np.diff(r.path.numpy()[:, 0]) >= 0).all()  # judged forward
+
+
+def test_a_multithreaded_ompl_planner_is_refused_not_hung():
+    with pytest.raises(InvalidConfigError, match="PRM grows its roadmap in a second thread"):
+        OMPLPlanner(problem(), RegionEvaluator(wall), planner="PRM")
