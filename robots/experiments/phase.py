@@ -1,0 +1,309 @@
+"""Planning in phase space (the paper's closing "future work"): the velocity-augmented manifold,
+the stateful planners ``cRRT-state`` / ``mRRT-state`` on a task, the dynamic kick and the
+walk that travels, each judged in MuJoCo.
+
+The velocity-augmented manifold is LSML on x = (q, tau qdot): q the demonstrated planning
+joints [rad], qdot their velocities by central differences of the recorded samples at the
+file's own period ``dt`` (5 ms), tau [s] the time scale :func:`velocity_scale` chooses so that
+both halves spread alike (tau = sqrt(sum_j var q_j / sum_j var qdot_j) over the demonstrations):
+tau qdot is in radians, the configuration change at the demonstrated speed over tau.
+
+Nothing here keeps module state; every function takes what it uses.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+import torchmanifold
+from planners import lsml_space
+from planners.state_tree import StatePlanResult, StateTreeConfig, StateTreePlanner
+from torchmanifold import LSMLConfig
+
+from ..demonstrations import as_task
+from ..exceptions import RobotError
+from ..sim.state_goals import ConfigurationStateGoal, WorldPlacementGoal
+from ..sim.state_rollout import StatefulRollout
+from .cache import load_or_train
+
+STATE_PLANNERS = ("cRRT-state", "mRRT-state")
+
+
+def finite_difference_velocity(samples, dt: float) -> np.ndarray:
+    """(T, D) velocities of (T, D) samples at period dt [s]: central differences inside,
+    one-sided at both ends [rad/s]."""
+    a = np.asarray(samples, dtype=np.float64)
+    if a.ndim != 2 or len(a) < 2:
+        raise RobotError(f"samples must have shape (T, D), T >= 2; got {a.shape}")
+    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+        raise RobotError(f"dt must be a finite number > 0; got {dt!r}")
+    return np.gradient(a, float(dt), axis=0)
+
+
+def velocity_scale(trajectories, dt: float) -> float:
+    """tau [s] = sqrt(sum_j var q_j / sum_j var qdot_j) over all samples of the trajectories:
+    the time scale at which tau qdot spreads as much as q."""
+    q = np.concatenate([np.asarray(t, dtype=np.float64) for t in trajectories])
+    v = np.concatenate([finite_difference_velocity(t, dt) for t in trajectories])
+    sv = float(v.var(0).sum())
+    if sv <= 0:
+        raise RobotError("the demonstrations do not move: no velocity scale")
+    return math.sqrt(float(q.var(0).sum()) / sv)
+
+
+def phase_points(trajectory, dt: float, tau: float) -> np.ndarray:
+    """(T, 2D) phase points (q, tau qdot) of a (T, D) trajectory."""
+    q = np.asarray(trajectory, dtype=np.float64)
+    return np.concatenate([q, tau * finite_difference_velocity(q, dt)], axis=1)
+
+
+@dataclass(frozen=True)
+class PhaseTask:
+    """What the stateful trials of a task share.
+
+    Attributes:
+        task: the task's name.
+        dt: the demonstrations' sample period [s].
+        duration: the first demonstration's duration [s].
+        tau: the velocity scale [s].
+        start, goal: (D,) first and last configuration of the first demonstration [rad].
+        goal_velocity: (D,) its velocity at the end [rad/s].
+        lower, upper: (D,) the sampling box [rad] (the demonstrations' box widened as the
+            quasi-static trials widen it).
+        velocity_box: (D,) largest demonstrated |qdot| per joint [rad/s].
+        step_size: configuration step of cRRT-state [rad]: the demonstrations' mean
+            displacement per segment times ``speed_up``.
+        phase_step: phase step of mRRT-state: the same in phase units.
+        config_checkpoint, phase_checkpoint: the two manifolds' files.
+        end_support: the support phase the task ends in.
+    """
+
+    task: str
+    dt: float
+    duration: float
+    tau: float
+    start: np.ndarray
+    goal: np.ndarray
+    goal_velocity: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity_box: np.ndarray
+    step_size: float
+    phase_step: float
+    config_checkpoint: str
+    phase_checkpoint: str
+    end_support: str | None
+
+
+def prepare_phase_task(
+    task,
+    cache_dir: str | os.PathLike,
+    robot,
+    segment_time: float,
+    *,
+    lsml: LSMLConfig | None = None,
+    speed_up: float = 1.3,
+    bound_margin: float = 0.5,
+    bound_floor: float = 0.1,
+) -> PhaseTask:
+    """Train (or load) the task's configuration and phase manifolds; derive the steps.
+
+    The steps make one segment cover ``speed_up`` times the demonstrations' mean
+    displacement over one ``segment_time``: a path no longer than the demonstration in
+    configuration space then moves ``speed_up`` times as fast.
+    """
+    from .trial import sampling_box
+
+    if not (isinstance(speed_up, int | float) and math.isfinite(speed_up) and speed_up > 0):
+        raise RobotError(f"speed_up must be a finite number > 0; got {speed_up!r}")
+    t = as_task(task)
+    demos = t.demonstrations
+    dt = float(demos.dt)
+    arrays = [np.asarray(a, dtype=np.float64) for a in demos.trajectories]
+    for i, a in enumerate(arrays):
+        robot.check(a, name=f"task {t.name!r}, trajectory {i}: sample")
+    tau = velocity_scale(arrays, dt)
+    phase = [phase_points(a, dt, tau) for a in arrays]
+    lsml = lsml or LSMLConfig()
+    _, _, cpath = load_or_train(cache_dir, t.name, [torch.tensor(a) for a in arrays], lsml)
+    _, _, ppath = load_or_train(cache_dir, f"{t.name}-phase", [torch.tensor(p) for p in phase],
+                                lsml)  # fmt: skip
+    per_step = np.mean([np.linalg.norm(np.diff(a, axis=0), axis=1).mean() for a in arrays])
+    per_step_phase = np.mean([np.linalg.norm(np.diff(p, axis=0), axis=1).mean() for p in phase])
+    n = segment_time / dt
+    lower, upper = sampling_box(arrays, robot, bound_margin, bound_floor)
+    vel = np.concatenate([finite_difference_velocity(a, dt) for a in arrays])
+    return PhaseTask(
+        task=t.name,
+        dt=dt,
+        duration=(len(arrays[0]) - 1) * dt,
+        tau=tau,
+        start=arrays[0][0].copy(),
+        goal=arrays[0][-1].copy(),
+        goal_velocity=finite_difference_velocity(arrays[0], dt)[-1],
+        lower=lower,
+        upper=upper,
+        velocity_box=np.abs(vel).max(0),
+        step_size=float(speed_up * per_step * n),
+        phase_step=float(speed_up * per_step_phase * n),
+        config_checkpoint=str(cpath),
+        phase_checkpoint=str(ppath),
+        end_support=t.end_support,
+    )
+
+
+def state_planner(
+    name: str,
+    setup: PhaseTask,
+    rollout: StatefulRollout,
+    goal,
+    seed: int,
+    *,
+    max_iterations: int = 1500,
+    goal_bias: float = 0.1,
+    models: dict | None = None,
+    max_time_s: float | None = None,
+) -> StateTreePlanner:
+    """``cRRT-state`` (box samples, configuration features, straight steps) or ``mRRT-state``
+    (samples on the phase manifold, phase features, steps projected onto it)."""
+    if name not in STATE_PLANNERS:
+        raise RobotError(f"unknown stateful planner {name!r}; choose among {STATE_PLANNERS}")
+    root = rollout.root_state(setup.start)
+    if name == "cRRT-state":
+        cfg = StateTreeConfig(step_size=setup.step_size, goal_bias=goal_bias,
+                              max_iterations=max_iterations, seed=seed, max_time_s=max_time_s)
+        return StateTreePlanner(root, goal, setup.lower, setup.upper, rollout, cfg,
+                                name=name)  # fmt: skip
+    models = {} if models is None else models
+    if setup.phase_checkpoint not in models:
+        models[setup.phase_checkpoint] = torchmanifold.load(setup.phase_checkpoint)
+    model = models[setup.phase_checkpoint]
+    space = lsml_space(model, backend="torch")
+    cfg = StateTreeConfig(
+        step_size=setup.phase_step,
+        goal_bias=goal_bias,
+        max_iterations=max_iterations,
+        seed=seed,
+        max_time_s=max_time_s,
+        velocity_scale=setup.tau,
+        velocity_box=tuple(setup.velocity_box),
+        sampling="manifold",
+        sampling_noise=float(model.neighbour_scale),
+    )
+    return StateTreePlanner(root, goal, setup.lower, setup.upper, rollout, cfg, manifold=space,
+                            name=name)  # fmt: skip
+
+
+def configuration_goal(setup: PhaseTask, rollout: StatefulRollout, tolerance: float | None = None):
+    """The task's goal: within one configuration step of its last demonstrated configuration
+    (``tolerance`` [rad] instead), at rest in its end support after a hold."""
+    tol = setup.step_size if tolerance is None else tolerance
+    return ConfigurationStateGoal(rollout, setup.goal, tol, setup.end_support,
+                                  setup.goal_velocity)  # fmt: skip
+
+
+def demonstration_placement(robot, task) -> dict:
+    """{side: (3,) world sole position} where the task's first demonstration, played in
+    physics from the standing robot exactly as it was recorded, puts the soles at its end [m];
+    also "start": the soles at its start."""
+    from ..demonstrations.tasks import MOTIONS
+
+    t = as_task(task)
+    spec = MOTIONS.get(t.demonstrations.metadata.get("motion", t.name))
+    if spec is None:
+        raise RobotError(f"task {t.name!r} has no shipped motion to play")
+    import mujoco
+
+    m = robot.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = robot.place_on_foot(robot.stand).qpos
+    mujoco.mj_kinematics(m, d)
+    start = {s: d.site_xpos[sid].copy() for s, sid in robot.sites.items()}
+    kf = t.demonstrations.keyframes
+    end = _played_feet(robot, spec, kf[0] if kf else None)
+    return {"start": start, **end}
+
+
+def _played_feet(robot, spec, keyframes) -> dict:
+    """The soles' world positions at the end of ``record.play`` (the same steps, re-run)."""
+    import mujoco
+
+    from ..demonstrations.tasks import sole_offsets
+    from ..sim import LegIK
+
+    m = robot.model
+    dt = m.opt.timestep
+    n = int(round(spec.duration / dt))
+    ik = LegIK(robot)
+    base = ik.sole_positions(robot.stand)
+    offsets = sole_offsets(spec, (np.arange(n) + 1) * dt, keyframes)
+    d = mujoco.MjData(m)
+    d.qpos[:] = robot.place_on_foot(robot.stand).qpos
+    d.ctrl[:] = robot.full(robot.stand)
+    mujoco.mj_forward(m, d)
+    q = robot.stand.copy()
+    for k in range(n):
+        q = ik.solve(base + offsets[k], q)
+        d.ctrl[:] = robot.full(q)
+        mujoco.mj_step(m, d)
+    mujoco.mj_kinematics(m, d)
+    return {s: d.site_xpos[sid].copy() for s, sid in robot.sites.items()}
+
+
+def run_state_trial(planner: StateTreePlanner, rollout: StatefulRollout) -> dict:
+    """Solve and check: the record of one stateful trial.
+
+    ``executes`` is the verdict of the path replayed as one continuous simulation from its
+    root: every replayed vertex state equal to the stored one (``replay_exact``) and the last
+    hold passed (the goal's verdict, run in the plan). ``motion_duration_s`` is the segments'
+    time (the hold not included).
+    """
+    t0 = time.perf_counter()
+    res: StatePlanResult = planner.solve()
+    plan_s = time.perf_counter() - t0
+    exact = None
+    if res.success and res.segments:
+        replayed = rollout.replay(res.states[0], res.segments)
+        exact = all(np.array_equal(a, b) for a, b in zip(replayed, res.states[1:], strict=True))
+    m = res.metrics
+    return {
+        "planner": planner.name,
+        "seed": planner.config.seed,
+        "success": res.success,
+        "executes": bool(res.success and exact),
+        "replay_exact": exact,
+        "motion_duration_s": res.motion_duration if res.success else None,
+        "path_length": m.path_length,
+        "n_samples": m.n_samples,
+        "tree_size": m.tree_size,
+        "n_invalid": m.n_invalid,
+        "iterations": m.iterations,
+        "n_projection_failures": m.n_projection_failures,
+        "planning_time_s": plan_s,
+        "evaluator_time_s": m.evaluator_time_s,
+        "goal_distance": res.goal_distance,
+        "goal_reason": res.goal_reason,
+        "invalid_reasons": dict(sorted(res.invalid_reasons.items())),
+        "path": res.path.tolist(),
+        "_result": res,
+    }
+
+
+__all__ = [
+    "STATE_PLANNERS",
+    "finite_difference_velocity",
+    "velocity_scale",
+    "phase_points",
+    "PhaseTask",
+    "prepare_phase_task",
+    "state_planner",
+    "configuration_goal",
+    "demonstration_placement",
+    "run_state_trial",
+]

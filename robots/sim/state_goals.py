@@ -1,0 +1,119 @@
+"""Goals of the stateful planners (:class:`planners.state_tree.StateGoal`) judged in physics:
+a configuration to arrive at, or a placement of both feet in the world.
+
+Both end with a hold (:meth:`robots.sim.StatefulRollout.hold`): a state counts as reached only
+if, with the motion stopped there, the robot comes to rest in the required support phase.
+The hold is run only for states already within tolerance, and counted as a sample.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from planners.state_tree import GoalAssessment
+
+from ..exceptions import InvalidConfigurationError
+from .state_rollout import StatefulRollout
+from .support import Support
+
+
+def _support(value) -> Support | None:
+    if value is None:
+        return None
+    s = Support.parse(value)
+    if s is Support.NONE:
+        raise InvalidConfigurationError("an end support must be 'double', 'left' or 'right'")
+    return s
+
+
+class _HeldGoal:
+    def __init__(self, rollout: StatefulRollout, end_support) -> None:
+        if not isinstance(rollout, StatefulRollout):
+            raise InvalidConfigurationError(
+                f"rollout must be a StatefulRollout; got {type(rollout).__name__}"
+            )
+        self.rollout, self.end_support = rollout, _support(end_support)
+
+    def _held(self, state, distance: float) -> GoalAssessment:
+        t0 = time.perf_counter()
+        h = self.rollout.hold(state)
+        reason = h.reason
+        if reason == "ok" and self.end_support is not None and h.support is not self.end_support:
+            reason = f"wrong support: {h.support} (the goal ends in {self.end_support})"
+        return GoalAssessment(distance, reason == "ok", reason if reason == "ok" else
+                              f"hold: {reason}", time.perf_counter() - t0, 1)  # fmt: skip
+
+
+class ConfigurationStateGoal(_HeldGoal):
+    """Arrive within ``tolerance`` of q (Euclidean [rad]) and come to rest there.
+
+    Args:
+        rollout: the stateful evaluator (for the hold).
+        q: (dim,) goal configuration [rad].
+        tolerance: [rad], > 0.
+        end_support: the support phase the hold must end in, or None.
+        velocity: (dim,) the velocity the goal bias aims a phase-space planner at [rad/s]
+            (default 0).
+    """
+
+    def __init__(self, rollout, q, tolerance: float, end_support=None, velocity=None) -> None:
+        super().__init__(rollout, end_support)
+        self.target = np.asarray(rollout.robot.check(q, "goal"), dtype=np.float64).copy()
+        if not (isinstance(tolerance, int | float) and np.isfinite(tolerance) and tolerance > 0):
+            raise InvalidConfigurationError(f"tolerance must be a number > 0; got {tolerance!r}")
+        self.tolerance = float(tolerance)
+        v = np.zeros_like(self.target) if velocity is None else np.asarray(velocity, float)
+        if v.shape != self.target.shape or not np.isfinite(v).all():
+            raise InvalidConfigurationError(f"velocity must be finite of shape {self.target.shape}")
+        self.target_velocity = v
+
+    def assess(self, state) -> GoalAssessment:
+        d = float(np.linalg.norm(self.rollout.configuration(state) - self.target))
+        if d > self.tolerance:
+            return GoalAssessment(d, False, "not within tolerance")
+        return self._held(state, d)
+
+
+class WorldPlacementGoal(_HeldGoal):
+    """Put both soles' centres within ``tolerance`` of world positions (x, y; the soles must
+    be down, which the hold's support check decides) and come to rest in ``end_support``.
+
+    The distance is the larger of the two feet's horizontal errors [m].
+
+    Args:
+        rollout: the stateful evaluator.
+        left, right: (2,) or (3,) world positions of the sole centres [m] (z is ignored).
+        q: (dim,) the configuration the goal bias steers toward (the demonstration's end).
+        tolerance: per foot [m], > 0.
+        end_support: default "double".
+    """
+
+    def __init__(self, rollout, left, right, q, tolerance: float = 0.01, end_support="double"):
+        super().__init__(rollout, end_support)
+        self.feet = {}
+        for side, p in ((Support.LEFT, left), (Support.RIGHT, right)):
+            a = np.asarray(p, dtype=np.float64).reshape(-1)
+            if a.shape not in ((2,), (3,)) or not np.isfinite(a).all():
+                raise InvalidConfigurationError(f"{side} placement must be finite (2,) or (3,)")
+            self.feet[side] = a[:2].copy()
+        if not (isinstance(tolerance, int | float) and np.isfinite(tolerance) and tolerance > 0):
+            raise InvalidConfigurationError(f"tolerance must be a number > 0; got {tolerance!r}")
+        self.tolerance = float(tolerance)
+        self.target = np.asarray(rollout.robot.check(q, "goal"), dtype=np.float64).copy()
+        self.target_velocity = np.zeros_like(self.target)
+
+    def errors(self, state) -> dict:
+        """{side: horizontal error of that sole [m]}."""
+        sites = self.rollout.sites(state)
+        return {s: float(np.linalg.norm(sites[s][:2] - p)) for s, p in self.feet.items()}
+
+    def assess(self, state) -> GoalAssessment:
+        d = max(self.errors(state).values())
+        if d > self.tolerance:
+            return GoalAssessment(d, False, "not within tolerance")
+        return self._held(state, d)
+
+
+__all__ = ["ConfigurationStateGoal", "WorldPlacementGoal"]
