@@ -295,6 +295,70 @@ def run_state_trial(planner: StateTreePlanner, rollout: StatefulRollout) -> dict
     }
 
 
+
+
+def heldout_accuracy(task, robot, *, lsml: LSMLConfig | None = None, stride: int = 1) -> dict:
+    """Leave-one-demonstration-out accuracy of the configuration-only and the phase manifold.
+
+    For each demonstration k: both manifolds are trained on the others (tau from the others
+    too); every ``stride``-th sample of demonstration k is projected onto each, and the
+    distance from the point to its projection is measured. The phase manifold's distance is
+    reported whole (phase units, [rad]) and in its configuration half alone, beside the
+    configuration manifold's; each also relative to the held-out points' RMS distance from the
+    training points' mean (1 = no better than the mean).
+
+    Returns:
+        {"tau": [per fold], "config": {...}, "phase": {...}, "phase_q": {...}} with the median
+        and max projection distance per space over all folds, and "relative" medians.
+    """
+    from torchmanifold import Projection
+
+    t = as_task(task)
+    arrays = [np.asarray(a, dtype=np.float64) for a in t.demonstrations.trajectories]
+    dt = float(t.demonstrations.dt)
+    if len(arrays) < 2:
+        raise RobotError(f"task {t.name!r} has {len(arrays)} demonstration: nothing to hold out")
+    lsml = lsml or LSMLConfig()
+    out = {"tau": [], "config": [], "phase": [], "phase_q": [], "config_rel": [],
+           "phase_rel": []}  # fmt: skip
+    for k in range(len(arrays)):
+        train = [a for i, a in enumerate(arrays) if i != k]
+        tau = velocity_scale(train, dt)
+        held_q = arrays[k][::stride]
+        held_p = phase_points(arrays[k], dt, tau)[::stride]
+        for name, tr, held in (
+            ("config", train, held_q),
+            ("phase", [phase_points(a, dt, tau) for a in train], held_p),
+        ):
+            model, _ = torchmanifold.fit_lsml([torch.tensor(a) for a in tr], lsml)
+            res = Projection(model)(torch.tensor(held))
+            proj = res.points.detach().numpy()
+            dist = np.linalg.norm(proj - held, axis=1)
+            allp = np.concatenate(tr)
+            spread = np.sqrt(((held - allp.mean(0)) ** 2).sum(1).mean())
+            out[name].extend(dist.tolist())
+            out[f"{name}_rel"].append(float(np.median(dist) / spread))
+            if name == "phase":
+                d = held.shape[1] // 2
+                out["phase_q"].extend(np.linalg.norm(proj[:, :d] - held[:, :d], axis=1).tolist())
+        out["tau"].append(tau)
+
+    def summary(v):
+        v = np.asarray(v)
+        return {"median": float(np.median(v)), "p90": float(np.quantile(v, 0.9)),
+                "max": float(v.max()), "n": int(len(v))}  # fmt: skip
+
+    return {
+        "task": t.name,
+        "tau": out["tau"],
+        "config": summary(out["config"]),
+        "phase": summary(out["phase"]),
+        "phase_q": summary(out["phase_q"]),
+        "config_relative": float(np.median(out["config_rel"])),
+        "phase_relative": float(np.median(out["phase_rel"])),
+    }
+
+
 __all__ = [
     "STATE_PLANNERS",
     "finite_difference_velocity",
@@ -306,4 +370,5 @@ __all__ = [
     "configuration_goal",
     "demonstration_placement",
     "run_state_trial",
+    "heldout_accuracy",
 ]
