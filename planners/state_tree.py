@@ -129,6 +129,14 @@ class StateTreeConfig:
         sampling: "box" (uniform in the box) or "manifold" (a random training point of the
             manifold moved by Gaussian noise in its tangent plane, then projected).
         sampling_noise: standard deviation of that tangent noise [feature units].
+        connect_radius: after a valid expansion whose configuration lies within this distance
+            of the goal's target [rad], one more segment is tried straight toward the target
+            (counted as a sample; the quasi-static planners' goal connection, one segment
+            long); None: never.
+        flow_time: phase features only: the segment's target is the step's configuration
+            moved on by its own velocity half over this time, q + (tau qdot / tau) flow_time
+            [s] (the segment time: the robot is sent where the manifold's demonstrated velocity
+            carries the stepped phase point); None: the step's configuration itself.
     """
 
     step_size: float = 0.1
@@ -141,6 +149,8 @@ class StateTreeConfig:
     velocity_box: tuple[float, ...] | None = None
     sampling: str = "box"
     sampling_noise: float = 0.05
+    connect_radius: float | None = None
+    flow_time: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("step_size", "sampling_noise"):
@@ -162,7 +172,7 @@ class StateTreeConfig:
             raise InvalidConfigError(f"seed must be an integer in [0, 2**63); got {self.seed!r}")
         if not 0 <= self.seed < 2**63:
             raise InvalidConfigError(f"seed must be an integer in [0, 2**63); got {self.seed!r}")
-        for name in ("max_time_s", "velocity_scale"):
+        for name in ("max_time_s", "velocity_scale", "connect_radius", "flow_time"):
             v = getattr(self, name)
             if v is not None and (
                 isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v)
@@ -208,11 +218,13 @@ class StatePlanResult(PlanResult):
 class StateTreePlanner:
     """RRT over physical states (see the module docstring).
 
-    Each iteration: a sample (the goal's target with probability ``goal_bias``, else a box or
-    manifold sample; with a manifold, projected: a failed projection is counted and skipped);
+    Each iteration: a sample (the goal's point with probability ``goal_bias``, as it is; else a
+    box or manifold sample, with a manifold projected: a failed projection is counted and
+    skipped);
     the vertex of least feature distance; a step of ``step_size`` toward the sample (projected
     onto the manifold where there is one; a configuration outside the box is an invalid
-    sample); one segment from that vertex's state toward the step's configuration; a valid
+    sample; a segment already tried from that vertex is skipped and counted degenerate: it
+    would give the same child); one segment from that vertex's state toward the step's configuration; a valid
     child is added with the state it reached and its features; the goal assesses it.
 
     Args:
@@ -282,6 +294,8 @@ class StateTreePlanner:
                 )
         elif cfg.sampling == "manifold":
             raise InvalidConfigError("sampling='manifold' needs a manifold")
+        if cfg.flow_time is not None and not self._phase:
+            raise InvalidConfigError("flow_time needs phase features (velocity_scale)")
         self.start_state = start_state
         self.stream = RandomStream(cfg.seed) if stream is None else stream
         self.clear()
@@ -331,6 +345,7 @@ class StateTreePlanner:
         n_samples = n_invalid = n_proj_fail = n_degen = iters = 0
         eval_time = 0.0
         reasons: Counter = Counter()
+        tried: set = set()
         status = PlanStatus.ITERATION_LIMIT
         end, goal_reason = "not reached", "not within tolerance"
 
@@ -348,8 +363,9 @@ class StateTreePlanner:
                 status = PlanStatus.TIME_LIMIT
                 break
             iters += 1
-            x = self._goal_point() if self.stream.random() < cfg.goal_bias else self._sample()
-            if self.manifold is not None:
+            toward_goal = self.stream.random() < cfg.goal_bias
+            x = self._goal_point() if toward_goal else self._sample()
+            if self.manifold is not None and not toward_goal:  # the goal point is what it is
                 x, ok = self.manifold.project(x)
                 if not ok:
                     n_proj_fail += 1
@@ -369,36 +385,54 @@ class StateTreePlanner:
                     n_proj_fail += 1
                     continue
             q_t = x_new[: self._dim].copy()
+            if self._phase and cfg.flow_time is not None:
+                q_t += x_new[self._dim :] * (cfg.flow_time / cfg.velocity_scale)
+            key = (near, q_t.tobytes())
+            if key in tried:  # the same segment from the same state: the same child again
+                n_degen += 1
+                continue
+            tried.add(key)
             n_samples += 1
             if bool(((q_t < self._lower) | (q_t > self._upper)).any()):
                 n_invalid += 1
                 reasons["outside bounds"] += 1
                 continue
-            te = time.perf_counter()
-            exp = ev.expand(states[near], q_t.copy())
-            eval_time += time.perf_counter() - te
-            if not exp.valid:
-                n_invalid += 1
-                reasons[exp.reason] += 1
-                continue
-            states.append(exp.state)
-            f = self.features(exp.state)
-            if n == len(fmat):
-                fmat = np.concatenate([fmat, np.empty_like(fmat)])
-            fmat[n] = f
-            parents.append(near)
-            targets.append(q_t)
-            segs.append(exp.segment)
-            a = goal.assess(exp.state)
-            eval_time += a.seconds
-            n_samples += a.samples
-            if a.distance < best_d:
-                best, best_d = n, a.distance
-            if a.reached:
-                best, best_d, goal_reason = n, a.distance, a.reason
-                status, end = PlanStatus.SUCCESS, "within tolerance"
-            elif a.reason != "not within tolerance":
-                reasons[f"goal: {a.reason}"] += 1
+            parent = near
+            for attempt in range(2):  # the expansion, then possibly one connection
+                te = time.perf_counter()
+                exp = ev.expand(states[parent], q_t.copy())
+                eval_time += time.perf_counter() - te
+                if not exp.valid:
+                    n_invalid += 1
+                    reasons[exp.reason if attempt == 0 else f"connection: {exp.reason}"] += 1
+                    break
+                n = len(states)
+                states.append(exp.state)
+                f = self.features(exp.state)
+                if n == len(fmat):
+                    fmat = np.concatenate([fmat, np.empty_like(fmat)])
+                fmat[n] = f
+                parents.append(parent)
+                targets.append(q_t)
+                segs.append(exp.segment)
+                a = goal.assess(exp.state)
+                eval_time += a.seconds
+                n_samples += a.samples
+                if a.distance < best_d:
+                    best, best_d = n, a.distance
+                if a.reached:
+                    best, best_d, goal_reason = n, a.distance, a.reason
+                    status, end = PlanStatus.SUCCESS, "within tolerance"
+                    break
+                if a.reason != "not within tolerance":
+                    reasons[f"goal: {a.reason}"] += 1
+                gq = np.asarray(goal.target, dtype=np.float64)
+                r = cfg.connect_radius
+                if attempt or r is None or float(np.linalg.norm(f[: self._dim] - gq)) > r:
+                    break
+                parent, q_t = n, gq.copy()
+                tried.add((parent, q_t.tobytes()))
+                n_samples += 1
         idx = [best]
         while parents[idx[-1]] >= 0:
             idx.append(parents[idx[-1]])

@@ -22,7 +22,7 @@ import numpy as np
 import torch
 
 import torchmanifold
-from planners import lsml_space
+from planners import lsml_space, neighbour_step_size
 from planners.state_tree import StatePlanResult, StateTreeConfig, StateTreePlanner
 from torchmanifold import LSMLConfig
 
@@ -82,6 +82,8 @@ class PhaseTask:
         phase_step: phase step of mRRT-state: the same in phase units.
         config_checkpoint, phase_checkpoint: the two manifolds' files.
         end_support: the support phase the task ends in.
+        tolerance: the goal tolerance [rad]: the quasi-static trials' (one neighbour step of
+            the configuration manifold, :func:`planners.neighbour_step_size`).
     """
 
     task: str
@@ -99,6 +101,7 @@ class PhaseTask:
     config_checkpoint: str
     phase_checkpoint: str
     end_support: str | None
+    tolerance: float
 
 
 def prepare_phase_task(
@@ -131,7 +134,8 @@ def prepare_phase_task(
     tau = velocity_scale(arrays, dt)
     phase = [phase_points(a, dt, tau) for a in arrays]
     lsml = lsml or LSMLConfig()
-    _, _, cpath = load_or_train(cache_dir, t.name, [torch.tensor(a) for a in arrays], lsml)
+    trajs = [torch.tensor(a) for a in arrays]
+    cmodel, _, cpath = load_or_train(cache_dir, t.name, trajs, lsml)
     _, _, ppath = load_or_train(cache_dir, f"{t.name}-phase", [torch.tensor(p) for p in phase],
                                 lsml)  # fmt: skip
     per_step = np.mean([np.linalg.norm(np.diff(a, axis=0), axis=1).mean() for a in arrays])
@@ -155,6 +159,7 @@ def prepare_phase_task(
         config_checkpoint=str(cpath),
         phase_checkpoint=str(ppath),
         end_support=t.end_support,
+        tolerance=float(neighbour_step_size(cmodel, trajs)),
     )
 
 
@@ -169,24 +174,30 @@ def state_planner(
     goal_bias: float = 0.1,
     models: dict | None = None,
     max_time_s: float | None = None,
+    backend: str = "auto",
 ) -> StateTreePlanner:
-    """``cRRT-state`` (box samples, configuration features, straight steps) or ``mRRT-state``
-    (samples on the phase manifold, phase features, steps projected onto it)."""
+    """``cRRT-state`` (box samples, configuration features, straight steps of
+    ``setup.step_size``) or ``mRRT-state`` (samples on the phase manifold, phase features,
+    steps of the same length projected onto it, each segment's target the stepped point
+    carried on by its own demonstrated velocity over one segment; ``backend`` as
+    :func:`planners.lsml_space`'s). Both try a one-segment connection to the goal from a
+    vertex within one step of it."""
     if name not in STATE_PLANNERS:
         raise RobotError(f"unknown stateful planner {name!r}; choose among {STATE_PLANNERS}")
     root = rollout.root_state(setup.start)
     if name == "cRRT-state":
         cfg = StateTreeConfig(step_size=setup.step_size, goal_bias=goal_bias,
-                              max_iterations=max_iterations, seed=seed, max_time_s=max_time_s)
+                              max_iterations=max_iterations, seed=seed, max_time_s=max_time_s,
+                              connect_radius=setup.step_size)
         return StateTreePlanner(root, goal, setup.lower, setup.upper, rollout, cfg,
                                 name=name)  # fmt: skip
     models = {} if models is None else models
     if setup.phase_checkpoint not in models:
         models[setup.phase_checkpoint] = torchmanifold.load(setup.phase_checkpoint)
     model = models[setup.phase_checkpoint]
-    space = lsml_space(model, backend="torch")
+    space = lsml_space(model, backend=backend)
     cfg = StateTreeConfig(
-        step_size=setup.phase_step,
+        step_size=setup.step_size,
         goal_bias=goal_bias,
         max_iterations=max_iterations,
         seed=seed,
@@ -195,17 +206,26 @@ def state_planner(
         velocity_box=tuple(setup.velocity_box),
         sampling="manifold",
         sampling_noise=float(model.neighbour_scale),
+        connect_radius=setup.step_size,
+        flow_time=rollout.segment_time,
     )
     return StateTreePlanner(root, goal, setup.lower, setup.upper, rollout, cfg, manifold=space,
                             name=name)  # fmt: skip
 
 
-def configuration_goal(setup: PhaseTask, rollout: StatefulRollout, tolerance: float | None = None):
-    """The task's goal: within one configuration step of its last demonstrated configuration
-    (``tolerance`` [rad] instead), at rest in its end support after a hold."""
-    tol = setup.step_size if tolerance is None else tolerance
+def configuration_goal(
+    setup: PhaseTask,
+    rollout: StatefulRollout,
+    tolerance: float | None = None,
+    max_speed: float | None = None,
+):
+    """The task's goal: within the quasi-static trials' tolerance of its last demonstrated
+    configuration (``tolerance`` [rad] instead), at rest in its end support after a hold
+    (``max_speed`` [rad/s]: also arriving no faster). A phase-space planner's goal bias aims
+    at the demonstration's own arrival, (q, qdot) at its end."""
+    tol = setup.tolerance if tolerance is None else tolerance
     return ConfigurationStateGoal(rollout, setup.goal, tol, setup.end_support,
-                                  setup.goal_velocity)  # fmt: skip
+                                  setup.goal_velocity, max_speed)  # fmt: skip
 
 
 def demonstration_placement(robot, task) -> dict:
@@ -359,6 +379,44 @@ def heldout_accuracy(task, robot, *, lsml: LSMLConfig | None = None, stride: int
     }
 
 
+def quasi_static_duration(robot, path, execution=None) -> float:
+    """The executed motion duration of a quasi-static path [s]: the segments' time as
+    :func:`robots.sim.time_path` times them (``execution``: the same
+    :class:`~robots.sim.ExecutionConfig` the trial executed with), the final hold excluded."""
+    from ..sim import ExecutionConfig, time_path
+
+    cfg = execution or ExecutionConfig()
+    from dataclasses import replace
+
+    tt = time_path(robot, np.asarray(path, dtype=float), replace(cfg, compensate=False))
+    return float(tt.vertex_times[-1])
+
+
+def motion_duration(record: dict, robot=None, execution=None) -> float | None:
+    """A Table 1 record's "motion duration [s]": a stateful record's own
+    ``motion_duration_s`` (segments x segment time: the plan is the motion); for a
+    quasi-static record (``robot`` needed) the timing of its path for execution
+    (:func:`quasi_static_duration`); None for a failed plan."""
+    if not record.get("success"):
+        return None
+    if record.get("motion_duration_s") is not None:
+        return float(record["motion_duration_s"])
+    if robot is None:
+        raise RobotError("a quasi-static record's motion duration needs the robot")
+    return quasi_static_duration(robot, record["path"], execution)
+
+
+def motion_duration_row(records, planners, robot=None, execution=None) -> dict:
+    """{planner: mean motion duration [s] over its successful records, or None}: the Table 1
+    variant's "motion duration [s]" row (one task's records)."""
+    out = {}
+    for name in planners:
+        vals = [motion_duration(r, robot, execution) for r in records if r["planner"] == name]
+        vals = [v for v in vals if v is not None]
+        out[name] = float(np.mean(vals)) if vals else None
+    return out
+
+
 __all__ = [
     "STATE_PLANNERS",
     "finite_difference_velocity",
@@ -371,4 +429,7 @@ __all__ = [
     "demonstration_placement",
     "run_state_trial",
     "heldout_accuracy",
+    "quasi_static_duration",
+    "motion_duration",
+    "motion_duration_row",
 ]

@@ -55,10 +55,14 @@ class ConfigurationStateGoal(_HeldGoal):
         tolerance: [rad], > 0.
         end_support: the support phase the hold must end in, or None.
         velocity: (dim,) the velocity the goal bias aims a phase-space planner at [rad/s]
-            (default 0).
+            (default 0: arrive at rest).
+        max_speed: a state whose planning joints move faster than this (max abs) is not yet
+            within the goal [rad/s]; None: any speed (the hold alone decides).
     """
 
-    def __init__(self, rollout, q, tolerance: float, end_support=None, velocity=None) -> None:
+    def __init__(
+        self, rollout, q, tolerance: float, end_support=None, velocity=None, max_speed=None
+    ) -> None:
         super().__init__(rollout, end_support)
         self.target = np.asarray(rollout.robot.check(q, "goal"), dtype=np.float64).copy()
         if not (isinstance(tolerance, int | float) and np.isfinite(tolerance) and tolerance > 0):
@@ -68,11 +72,19 @@ class ConfigurationStateGoal(_HeldGoal):
         if v.shape != self.target.shape or not np.isfinite(v).all():
             raise InvalidConfigurationError(f"velocity must be finite of shape {self.target.shape}")
         self.target_velocity = v
+        if max_speed is not None and not (
+            isinstance(max_speed, int | float) and np.isfinite(max_speed) and max_speed > 0
+        ):
+            raise InvalidConfigurationError(f"max_speed must be None or > 0; got {max_speed!r}")
+        self.max_speed = max_speed
 
     def assess(self, state) -> GoalAssessment:
         d = float(np.linalg.norm(self.rollout.configuration(state) - self.target))
         if d > self.tolerance:
             return GoalAssessment(d, False, "not within tolerance")
+        if self.max_speed is not None:
+            if float(np.abs(self.rollout.velocity(state)).max()) > self.max_speed:
+                return GoalAssessment(d, False, "not within tolerance")
         return self._held(state, d)
 
 

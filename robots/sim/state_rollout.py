@@ -42,17 +42,35 @@ class StateRolloutConfig:
             0.52 s demonstration is 13 of them).
         thresholds: the rollout thresholds (``motion_time``, ``settle_time``, ``ramp`` unused;
             ``settle_speed``/``settle_gyro`` are used only by :meth:`StatefulRollout.hold`).
+        vertex_tilt_deg: a segment whose end state (a tree vertex) tilts more than this is
+            invalid ("tilt at the vertex") [deg], or None. A vertex is not a rest state: its
+            momentum carries into the next segment or the hold, and a vertex tilted 13-19 deg
+            (under the rollout's 20 deg limit) tipped past it in every hold measured on the
+            kick; the demonstrations stay under 3 deg.
+        capture_margin: a segment whose end state's capture point (the CoM moved on by its
+            velocity times sqrt(z / g), z the CoM height: where the robot must step to stop)
+            lies outside the support polygon of the soles in contact, shrunk by this margin
+            [m], is invalid ("capture point outside support"); None: no such check. A vertex
+            is a moving state, and this is the standard test of whether it can still stop on
+            its current support: on the kick, arrivals with an upright torso (2-5 deg) but
+            the CoM moving off the stance foot tipped over in every hold.
         hold_time: time a goal check holds the reached configuration to see the robot come to
-            rest [s].
+            rest [s] (the 0.5 s hold of a quasi-static execution, :class:`ExecutionConfig`).
     """
 
     segment_time: float = 0.04
     thresholds: RolloutConfig = RolloutConfig(nthread=1)
-    hold_time: float = 0.25
+    hold_time: float = 0.5
+    vertex_tilt_deg: float | None = None
+    capture_margin: float | None = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("segment_time", "hold_time"):
+        for name in ("segment_time", "hold_time", "vertex_tilt_deg", "capture_margin"):
             v = getattr(self, name)
+            if v is None and name in ("vertex_tilt_deg", "capture_margin"):
+                continue
+            if name == "capture_margin" and isinstance(v, int | float) and v == 0:
+                continue
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
                 raise InvalidConfigurationError(f"{name} must be a finite number > 0; got {v!r}")
             if v <= 0:
@@ -218,12 +236,17 @@ class StatefulRollout:
     def _simulate(self, state, ctrl, settle: bool):
         """Step ``ctrl`` (n, nu) from ``state``; (reason, end support, max tilt, end state)."""
         m, d, s = self.robot.model, self._data, self._s
-        cfg = self.config.thresholds
+        cfg, vt = self.config.thresholds, self.config.vertex_tilt_deg
+        cm = self.config.capture_margin
         mujoco.mj_setState(m, d, state, INTEGRATION)
         n = len(ctrl)
         sens = np.empty((n, m.nsensordata))
         z = np.empty(n)
+        tail = n - min(n - 1, self.SETTLE_WINDOW)  # the step the settle window starts after
+        state_q_tail = None
         for k in range(n):
+            if k == tail:
+                state_q_tail = d.qpos[self.robot.qpos_index].copy()
             d.ctrl[:] = ctrl[k]
             mujoco.mj_step(m, d)
             z[k] = d.qpos[self.robot.root_qpos + 2]
@@ -257,18 +280,59 @@ class StatefulRollout:
             reason = "gyro"
         elif best > cfg.max_airborne_steps:
             reason = "support lost"
+        elif not settle and vt is not None and tilt[-1] > vt:
+            reason = "tilt at the vertex"
+        elif not settle and cm is not None and not self._capturable(sc, lt[-1], rt[-1], cm):
+            reason = "capture point outside support"
         elif settle and (
-            np.abs(end[self._vall]).max() > cfg.settle_speed or gyro[-1] > cfg.settle_gyro
+            self._mean_speed(state_q_tail, end) > cfg.settle_speed or gyro[-1] > cfg.settle_gyro
         ):
             reason = "did not settle"
         else:
             reason = "ok"
         return reason, sup, float(tilt.max()), end
 
+    def capture_point(self, data: mujoco.MjData) -> np.ndarray:
+        """(2,) the capture point of ``data`` (after ``mj_forward``) in the world [m]."""
+        m = self.robot.model
+        mujoco.mj_subtreeVel(m, data)
+        r = self.robot.root_body
+        com, vel = data.subtree_com[r], data.subtree_linvel[r]
+        g = float(np.linalg.norm(m.opt.gravity)) or 9.81
+        return com[:2] + vel[:2] * np.sqrt(max(com[2], 1e-6) / g)
+
+    def _capturable(self, data, left: bool, right: bool, margin: float) -> bool:
+        corners = []
+        for side, down in (("l", left), ("r", right)):
+            if not down:
+                continue
+            sid = self.robot.sites[side]
+            hx, hy = self.robot.sole_half[side]
+            rot = data.site_xmat[sid].reshape(3, 3)
+            for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
+                corners.append((data.site_xpos[sid] + rot @ np.array([sx * hx, sy * hy, 0]))[:2])
+        if not corners:
+            return False
+        return _inside_convex_hull(self.capture_point(data), np.array(corners), margin)
+
+    SETTLE_WINDOW = 10
+    """Steps over which "did not settle" measures the joints' mean speed (displacement over
+    the window / its duration). The instantaneous speed is no measure of rest here: a
+    saturated servo on a light link (the KHR-2HV's swing ankle, forcerange 2 N m) can chatter
+    at +-2 rad/s from step to step while the joint stays put (measured after a dynamic kick
+    arrival; the quasi-static evaluator, starting at rest, does not excite it)."""
+
+    def _mean_speed(self, q_before, end) -> float:
+        if q_before is None:
+            return float(np.abs(end[self._vall]).max())
+        q_end = end[1 + self.robot.qpos_index]
+        return float(np.abs(q_end - q_before).max()) / (self.SETTLE_WINDOW * self._dt)
+
     def hold(self, state, q=None) -> SegmentExpansion:
         """Command q (default: the state's own configuration) for ``hold_time`` from ``state``
-        and judge it with every threshold, "did not settle" included: would the robot come to
-        rest if the motion stopped here?"""
+        and judge it with every threshold, "did not settle" included (the joints' mean speed
+        over the last :attr:`SETTLE_WINDOW` steps): would the robot come to rest if the motion
+        stopped here?"""
         st = self.check_state(state)
         q = self.configuration(st) if q is None else np.asarray(q, dtype=float)
         full = self.robot.full(q)
@@ -296,6 +360,37 @@ class StatefulRollout:
                 mujoco.mj_step(m, d)
             out.append(self._get(d))
         return out
+
+
+def _inside_convex_hull(p: np.ndarray, pts: np.ndarray, margin: float) -> bool:
+    """Whether the point p (2,) lies inside the convex hull of pts (N, 2), at least
+    ``margin`` from every edge [m] (Andrew's monotone chain)."""
+    pts = np.unique(pts, axis=0)
+    if len(pts) < 3:
+        return False
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for q in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], q) <= 0:
+            lower.pop()
+        lower.append(q)
+    for q in pts[::-1]:
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], q) <= 0:
+            upper.pop()
+        upper.append(q)
+    hull = lower[:-1] + upper[:-1]  # counter-clockwise
+    for a, b in zip(hull, hull[1:] + hull[:1], strict=True):
+        edge = b - a
+        n = np.linalg.norm(edge)
+        if n == 0:
+            continue
+        if cross(a, b, p) / n < margin:  # signed distance to the left of a -> b
+            return False
+    return True
 
 
 __all__ = ["INTEGRATION", "StateRolloutConfig", "SegmentExpansion", "StatefulRollout"]

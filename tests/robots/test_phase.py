@@ -1,0 +1,109 @@
+"""Stateful MuJoCo segments (robots.sim.state_rollout), their goals and the phase-space
+helpers: exact replay, what a segment judges, bad input. Cheap; the 10-trial experiments are
+in tests/robots/test_phase_slow.py (marked slow) and benchmarks/bench_phase.py."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planners.state_tree import StateTreeConfig, StateTreePlanner
+from robots.demonstrations import as_task
+from robots.exceptions import InvalidConfigurationError, RobotError
+from robots.experiments.phase import finite_difference_velocity, phase_points, velocity_scale
+from robots.khr2hv.stateful import stateful_evaluator
+from robots.sim.state_goals import ConfigurationStateGoal, WorldPlacementGoal
+from robots.sim.state_rollout import StateRolloutConfig, StatefulRollout
+from robots.sim.support import Support
+
+
+@pytest.fixture(scope="module")
+def rollout(robot):
+    return stateful_evaluator(robot)
+
+
+@pytest.fixture(scope="module")
+def kick():
+    return np.asarray(as_task("kick").demonstrations.trajectories[0])
+
+
+def test_the_root_is_the_demonstrations_start_at_rest(rollout, robot):
+    root = rollout.root_state()
+    assert np.array_equal(rollout.configuration(root), robot.stand)
+    assert not rollout.velocity(root).any() and rollout.time(root) == 0.0
+
+
+def test_segments_chained_from_stored_states_equal_one_continuous_simulation(rollout, kick):
+    s, states, segs = rollout.root_state(), [], []
+    for k in (8, 16, 24, 32):
+        e = rollout.expand(s, kick[k])
+        assert e.valid, e.reason
+        states.append(e.state)
+        segs.append(e.segment)
+        s = e.state
+    replayed = rollout.replay(rollout.root_state(), segs)
+    assert all(np.array_equal(a, b) for a, b in zip(replayed, states, strict=True))
+    assert rollout.time(states[-1]) == pytest.approx(4 * rollout.segment_time)
+    assert rollout.velocity(states[-1]).any()  # the motion goes on: no settling in a segment
+
+
+def test_a_found_state_path_replays_bit_identically(rollout, kick):
+    goal = ConfigurationStateGoal(rollout, kick[16], 0.05)
+    cfg = StateTreeConfig(step_size=0.2, goal_bias=0.5, max_iterations=60, seed=0)
+    res = StateTreePlanner(rollout.root_state(), goal, kick.min(0) - 0.1, kick.max(0) + 0.1,
+                           rollout, cfg).solve()  # fmt: skip
+    assert res.success and res.goal_reason == "ok"
+    replayed = rollout.replay(res.states[0], res.segments)
+    assert all(np.array_equal(a, b) for a, b in zip(replayed, res.states[1:], strict=True))
+    assert np.array_equal(res.path.numpy()[-1], rollout.configuration(res.states[-1]))
+
+
+def test_a_violent_segment_is_invalid_with_its_reason(rollout, robot):
+    q = robot.stand.copy()
+    q[1] += 1.2  # left hip pitch forward at full speed from a double stance
+    q[6] -= 1.2
+    e = rollout.expand(rollout.root_state(), q)
+    assert not e.valid and e.reason in ("fell", "tilt", "support lost", "gyro",
+                                        "ground contact other than the feet")  # fmt: skip
+
+
+def test_bad_states_and_targets_are_refused_naming_the_problem(rollout, robot):
+    root = rollout.root_state()
+    with pytest.raises(InvalidConfigurationError, match="state must be a finite"):
+        rollout.expand(root[:-1], robot.stand)
+    with pytest.raises(InvalidConfigurationError, match="q_target must have shape"):
+        rollout.expand(root, robot.stand[:3])
+    bad = robot.stand.copy()
+    bad[0] = np.nan
+    e = rollout.expand(root, bad)
+    assert not e.valid and "q_target rejected" in e.reason and "not finite" in e.reason
+    with pytest.raises(InvalidConfigurationError, match="segment_time"):
+        StatefulRollout(robot, StateRolloutConfig(segment_time=0.001))
+    with pytest.raises(InvalidConfigurationError, match="segment_time"):
+        StateRolloutConfig(segment_time=float("nan"))
+
+
+def test_a_world_placement_goal_measures_both_feet_in_the_world(rollout):
+    root = rollout.root_state()
+    sites = rollout.sites(root)
+    left, right = sites[Support.LEFT], sites[Support.RIGHT]
+    g = WorldPlacementGoal(rollout, left + [0.03, 0, 0], right + [0.04, 0, 0],
+                           rollout.configuration(root))  # fmt: skip
+    err = g.errors(root)
+    assert err[Support.LEFT] == pytest.approx(0.03) and err[Support.RIGHT] == pytest.approx(0.04)
+    a = g.assess(root)
+    assert not a.reached and a.distance == pytest.approx(0.04)
+    here = WorldPlacementGoal(rollout, left, right, rollout.configuration(root)).assess(root)
+    assert here.reached and here.samples == 1  # at rest in double support after the hold
+
+
+def test_finite_differences_are_exact_on_a_ramp_and_tau_balances_the_halves():
+    t = np.arange(11)[:, None] * 0.005
+    q = np.hstack([2.0 * t, -3.0 * t])
+    assert np.allclose(finite_difference_velocity(q, 0.005), [2.0, -3.0], atol=1e-12)
+    sine = np.sin(np.linspace(0, 2 * np.pi, 201))[:, None] * [1.0, 0.5]
+    tau = velocity_scale([sine], 0.01)
+    p = phase_points(sine, 0.01, tau)
+    assert p[:, :2].var(0).sum() == pytest.approx(p[:, 2:].var(0).sum())
+    with pytest.raises(RobotError, match="dt"):
+        finite_difference_velocity(q, 0.0)
