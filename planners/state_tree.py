@@ -137,6 +137,9 @@ class StateTreeConfig:
             moved on by its own velocity half over this time, q + (tau qdot / tau) flow_time
             [s] (the segment time: the robot is sent where the manifold's demonstrated velocity
             carries the stepped phase point); None: the step's configuration itself.
+        project_goal_steps: with a manifold, also project (and carry on by the flow) the
+            steps toward the goal point; False: a goal-biased step is the straight step
+            toward the goal's configuration (the goal lies on the manifold, the chord near it).
     """
 
     step_size: float = 0.1
@@ -151,6 +154,7 @@ class StateTreeConfig:
     sampling_noise: float = 0.05
     connect_radius: float | None = None
     flow_time: float | None = None
+    project_goal_steps: bool = True
 
     def __post_init__(self) -> None:
         for name in ("step_size", "sampling_noise"):
@@ -379,13 +383,14 @@ class StateTreePlanner:
                 n_degen += 1
                 continue
             x_new = fmat[near] + (x - fmat[near]) * min(1.0, cfg.step_size / dist)
-            if self.manifold is not None:
+            straight = toward_goal and not cfg.project_goal_steps
+            if self.manifold is not None and not straight:
                 x_new, ok = self.manifold.project(x_new)
                 if not ok:
                     n_proj_fail += 1
                     continue
             q_t = x_new[: self._dim].copy()
-            if self._phase and cfg.flow_time is not None:
+            if self._phase and cfg.flow_time is not None and not straight:
                 q_t += x_new[self._dim :] * (cfg.flow_time / cfg.velocity_scale)
             key = (near, q_t.tobytes())
             if key in tried:  # the same segment from the same state: the same child again

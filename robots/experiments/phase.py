@@ -180,8 +180,9 @@ def state_planner(
     ``setup.step_size``) or ``mRRT-state`` (samples on the phase manifold, phase features,
     steps of the same length projected onto it, each segment's target the stepped point
     carried on by its own demonstrated velocity over one segment; ``backend`` as
-    :func:`planners.lsml_space`'s). Both try a one-segment connection to the goal from a
-    vertex within one step of it."""
+    :func:`planners.lsml_space`'s; a goal-biased step is the straight one toward the goal's
+    configuration). Both try a one-segment connection to the goal from a vertex within one
+    step of it."""
     if name not in STATE_PLANNERS:
         raise RobotError(f"unknown stateful planner {name!r}; choose among {STATE_PLANNERS}")
     root = rollout.root_state(setup.start)
@@ -208,6 +209,7 @@ def state_planner(
         sampling_noise=float(model.neighbour_scale),
         connect_radius=setup.step_size,
         flow_time=rollout.segment_time,
+        project_goal_steps=False,
     )
     return StateTreePlanner(root, goal, setup.lower, setup.upper, rollout, cfg, manifold=space,
                             name=name)  # fmt: skip
