@@ -60,11 +60,7 @@ def kick_or_walk(args) -> dict:
     setup = phase.prepare_phase_task(args.task, args.cache, robot, rollout.segment_time)
     if args.walk:
         feet = phase.demonstration_placement(robot, args.task)
-        from robots.sim.state_goals import WorldPlacementGoal
-        from robots.sim.support import Support
-
-        goal = WorldPlacementGoal(rollout, feet[Support.LEFT], feet[Support.RIGHT], setup.goal,
-                                  args.foot_tolerance)  # fmt: skip
+        goal = phase.world_goal(setup, rollout, robot, tolerance=args.foot_tolerance)
         start = feet["start"]
     else:
         goal = phase.configuration_goal(setup, rollout)
@@ -75,7 +71,8 @@ def kick_or_walk(args) -> dict:
     for name in args.planners:
         for seed in range(args.trials):
             p = phase.state_planner(name, setup, rollout, goal, seed,
-                                    max_iterations=args.iterations, models=models)  # fmt: skip
+                                    max_iterations=args.iterations, models=models,
+                                    world=args.walk)  # fmt: skip
             rec = phase.run_state_trial(p, rollout)
             res = rec.pop("_result")
             if args.walk and res.success:
@@ -106,8 +103,16 @@ def quasi(args) -> dict:
     robot = load()
     ev = RolloutEvaluator(robot, RolloutConfig(nthread=1))
     setup = prepare_task(args.task, args.cache, robot=robot)
-    demo = (len(np.asarray(__import__("robots.demonstrations", fromlist=["as_task"])
-                           .as_task(args.task).demonstrations.trajectories[0])) - 1) * 0.005
+    demo = (
+        len(
+            np.asarray(
+                __import__("robots.demonstrations", fromlist=["as_task"])
+                .as_task(args.task)
+                .demonstrations.trajectories[0]
+            )
+        )
+        - 1
+    ) * 0.005
     recs = []
     for name in args.planners:
         for seed in range(args.trials):
@@ -137,15 +142,17 @@ def quasi(args) -> dict:
         rs = [r for r in recs if r["planner"] == n]
         ok = [r for r in rs if r["success"]]
         fast = [r["at_demo_speed"] for r in ok]
-        rows.append({
-            "planner": n,
-            "success": f"{len(ok)}/{len(rs)}",
-            "executes": f"{sum(bool(r.get('executable')) for r in rs)}/{len(rs)}",
-            "duration_s": f"{np.mean([r['motion_duration_s'] for r in ok]):.3f}" if ok else "-",
-            "at_demo_speed": f"{sum(f['executes'] for f in fast)}/{len(rs)}",
-            "samples": f"{np.mean([r['n_samples'] for r in rs]):.1f}",
-            "plan_s": f"{np.mean([r['planning_time_s'] for r in rs]):.2f}",
-        })
+        rows.append(
+            {
+                "planner": n,
+                "success": f"{len(ok)}/{len(rs)}",
+                "executes": f"{sum(bool(r.get('executable')) for r in rs)}/{len(rs)}",
+                "duration_s": f"{np.mean([r['motion_duration_s'] for r in ok]):.3f}" if ok else "-",
+                "at_demo_speed": f"{sum(f['executes'] for f in fast)}/{len(rs)}",
+                "samples": f"{np.mean([r['n_samples'] for r in rs]):.1f}",
+                "plan_s": f"{np.mean([r['planning_time_s'] for r in rs]):.2f}",
+            }
+        )
     _table(rows, ["planner", "success", "executes", "duration_s", "at_demo_speed", "samples",
                   "plan_s"])  # fmt: skip
     return {"demo_duration": demo, "records": recs, "summary": rows}

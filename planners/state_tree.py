@@ -140,6 +140,14 @@ class StateTreeConfig:
         project_goal_steps: with a manifold, also project (and carry on by the flow) the
             steps toward the goal point; False: a goal-biased step is the straight step
             toward the goal's configuration (the goal lies on the manifold, the chord near it).
+        goal_nearest: which vertex a goal-biased iteration steps from: "features" (the
+            nearest to the goal point in feature space) or "goal" (the one the goal's own
+            distance rates closest, among those not yet stepped toward the goal: for a goal
+            in the world, such as a foot placement, the feature space knows nothing of).
+        flow_bias: with a manifold and ``flow_time``: probability of a flow iteration, which
+            takes the vertex the goal rates closest (among those not yet flowed from),
+            projects its own phase point and sends it on by the flow: it follows the
+            demonstrations' velocity field from the most promising state.
     """
 
     step_size: float = 0.1
@@ -155,6 +163,8 @@ class StateTreeConfig:
     connect_radius: float | None = None
     flow_time: float | None = None
     project_goal_steps: bool = True
+    goal_nearest: str = "features"
+    flow_bias: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("step_size", "sampling_noise"):
@@ -179,10 +189,19 @@ class StateTreeConfig:
         for name in ("max_time_s", "velocity_scale", "connect_radius", "flow_time"):
             v = getattr(self, name)
             if v is not None and (
-                isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v)
+                isinstance(v, bool)
+                or not isinstance(v, int | float)
+                or not math.isfinite(v)
                 or v <= 0
             ):
                 raise InvalidConfigError(f"{name} must be None or a finite number > 0; got {v!r}")
+        fb = self.flow_bias
+        if isinstance(fb, bool) or not isinstance(fb, int | float) or not 0 <= fb <= 1:
+            raise InvalidConfigError(f"flow_bias must be in [0, 1]; got {fb!r}")
+        if self.goal_nearest not in ("features", "goal"):
+            raise InvalidConfigError(
+                f"goal_nearest must be 'features' or 'goal'; got {self.goal_nearest!r}"
+            )
         if self.sampling not in ("box", "manifold"):
             raise InvalidConfigError(f"sampling must be 'box' or 'manifold'; got {self.sampling!r}")
         if self.velocity_box is not None:
@@ -228,8 +247,10 @@ class StateTreePlanner:
     the vertex of least feature distance; a step of ``step_size`` toward the sample (projected
     onto the manifold where there is one; a configuration outside the box is an invalid
     sample; a segment already tried from that vertex is skipped and counted degenerate: it
-    would give the same child); one segment from that vertex's state toward the step's configuration; a valid
-    child is added with the state it reached and its features; the goal assesses it.
+    would give the same child); one segment from that vertex's state toward the step's
+    configuration; a valid child is added with the state it reached and its features; the
+    goal assesses it. With ``flow_bias``, some iterations are flow iterations instead (see
+    :class:`StateTreeConfig`).
 
     Args:
         start_state: the root's state (e.g. :meth:`robots.sim.StatefulRollout.root_state`).
@@ -266,7 +287,9 @@ class StateTreePlanner:
                     f"evaluator must have a {meth}() method; got {type(evaluator).__name__}"
                 )
         if not callable(getattr(goal, "assess", None)):
-            raise InvalidConfigError(f"goal must have an assess() method; got {type(goal).__name__}")
+            raise InvalidConfigError(
+                f"goal must have an assess() method; got {type(goal).__name__}"
+            )
         self.config = cfg = config or StateTreeConfig()
         self.evaluator, self.goal, self.manifold, self.name = evaluator, goal, manifold, name
         q0 = np.asarray(evaluator.configuration(start_state), dtype=np.float64)
@@ -278,9 +301,10 @@ class StateTreePlanner:
                 f"lower and upper must have shape ({d},); got {self._lower.shape}, "
                 f"{self._upper.shape}"
             )
-        if not (np.isfinite(self._lower).all() and np.isfinite(self._upper).all()) or (
-            self._upper <= self._lower
-        ).any():
+        if (
+            not (np.isfinite(self._lower).all() and np.isfinite(self._upper).all())
+            or (self._upper <= self._lower).any()
+        ):
             raise InvalidProblemError("lower and upper must be finite with lower < upper")
         gt = np.asarray(goal.target, dtype=np.float64)
         if gt.shape != (d,) or not np.isfinite(gt).all():
@@ -357,6 +381,16 @@ class StateTreePlanner:
         eval_time += a0.seconds
         n_samples += a0.samples
         best, best_d = 0, a0.distance
+        gdist = np.full(len(fmat), np.inf)
+        goal_tried = np.zeros(len(fmat), dtype=bool)
+        flow_tried = np.zeros(len(fmat), dtype=bool)
+        flowing = (
+            cfg.flow_bias > 0
+            and self.manifold is not None
+            and self._phase
+            and cfg.flow_time is not None
+        )
+        gdist[0] = a0.distance
         if a0.reached:
             status, end, goal_reason = PlanStatus.SUCCESS, "within tolerance", a0.reason
         while status is not PlanStatus.SUCCESS and iters < cfg.max_iterations:
@@ -367,31 +401,52 @@ class StateTreePlanner:
                 status = PlanStatus.TIME_LIMIT
                 break
             iters += 1
-            toward_goal = self.stream.random() < cfg.goal_bias
-            x = self._goal_point() if toward_goal else self._sample()
-            if self.manifold is not None and not toward_goal:  # the goal point is what it is
-                x, ok = self.manifold.project(x)
-                if not ok:
-                    n_proj_fail += 1
-                    continue
             n = len(states)
-            diff = fmat[:n] - x
-            dist2 = np.einsum("ij,ij->i", diff, diff)
-            near = int(np.argmin(dist2))
-            dist = math.sqrt(float(dist2[near]))
-            if dist <= 1e-12:
-                n_degen += 1
-                continue
-            x_new = fmat[near] + (x - fmat[near]) * min(1.0, cfg.step_size / dist)
-            straight = toward_goal and not cfg.project_goal_steps
-            if self.manifold is not None and not straight:
-                x_new, ok = self.manifold.project(x_new)
+            if flowing and self.stream.random() < cfg.flow_bias:
+                open_d = np.where(flow_tried[:n], np.inf, gdist[:n])
+                near = int(np.argmin(open_d))
+                if not np.isfinite(open_d[near]):
+                    n_degen += 1
+                    continue
+                flow_tried[near] = True
+                x_new, ok = self.manifold.project(fmat[near].copy())
                 if not ok:
                     n_proj_fail += 1
                     continue
-            q_t = x_new[: self._dim].copy()
-            if self._phase and cfg.flow_time is not None and not straight:
-                q_t += x_new[self._dim :] * (cfg.flow_time / cfg.velocity_scale)
+                q_t = x_new[: self._dim] + x_new[self._dim :] * (cfg.flow_time / cfg.velocity_scale)
+            else:
+                toward_goal = self.stream.random() < cfg.goal_bias
+                x = self._goal_point() if toward_goal else self._sample()
+                if self.manifold is not None and not toward_goal:  # the goal point is what it is
+                    x, ok = self.manifold.project(x)
+                    if not ok:
+                        n_proj_fail += 1
+                        continue
+                diff = fmat[:n] - x
+                dist2 = np.einsum("ij,ij->i", diff, diff)
+                if toward_goal and cfg.goal_nearest == "goal":
+                    open_d = np.where(goal_tried[:n], np.inf, gdist[:n])
+                    near = int(np.argmin(open_d))
+                    if not np.isfinite(open_d[near]):
+                        n_degen += 1
+                        continue
+                    goal_tried[near] = True
+                else:
+                    near = int(np.argmin(dist2))
+                dist = math.sqrt(float(dist2[near]))
+                if dist <= 1e-12:
+                    n_degen += 1
+                    continue
+                x_new = fmat[near] + (x - fmat[near]) * min(1.0, cfg.step_size / dist)
+                straight = toward_goal and not cfg.project_goal_steps
+                if self.manifold is not None and not straight:
+                    x_new, ok = self.manifold.project(x_new)
+                    if not ok:
+                        n_proj_fail += 1
+                        continue
+                q_t = x_new[: self._dim].copy()
+                if self._phase and cfg.flow_time is not None and not straight:
+                    q_t += x_new[self._dim :] * (cfg.flow_time / cfg.velocity_scale)
             key = (near, q_t.tobytes())
             if key in tried:  # the same segment from the same state: the same child again
                 n_degen += 1
@@ -416,11 +471,15 @@ class StateTreePlanner:
                 f = self.features(exp.state)
                 if n == len(fmat):
                     fmat = np.concatenate([fmat, np.empty_like(fmat)])
+                    gdist = np.concatenate([gdist, np.full(len(gdist), np.inf)])
+                    goal_tried = np.concatenate([goal_tried, np.zeros(len(goal_tried), bool)])
+                    flow_tried = np.concatenate([flow_tried, np.zeros(len(flow_tried), bool)])
                 fmat[n] = f
                 parents.append(parent)
                 targets.append(q_t)
                 segs.append(exp.segment)
                 a = goal.assess(exp.state)
+                gdist[n] = a.distance
                 eval_time += a.seconds
                 n_samples += a.samples
                 if a.distance < best_d:
@@ -467,7 +526,8 @@ class StateTreePlanner:
             planner=self.name,
             end=end,
             states=[states[i] for i in idx],
-            targets=np.stack([targets[i] for i in idx[1:]]) if len(idx) > 1
+            targets=np.stack([targets[i] for i in idx[1:]])
+            if len(idx) > 1
             else np.empty((0, self._dim)),
             segments=[segs[i] for i in idx[1:]],
             segment_time=float(ev.segment_time),

@@ -175,6 +175,7 @@ def state_planner(
     models: dict | None = None,
     max_time_s: float | None = None,
     backend: str = "auto",
+    world: bool = False,
 ) -> StateTreePlanner:
     """``cRRT-state`` (box samples, configuration features, straight steps of
     ``setup.step_size``) or ``mRRT-state`` (samples on the phase manifold, phase features,
@@ -182,14 +183,22 @@ def state_planner(
     carried on by its own demonstrated velocity over one segment; ``backend`` as
     :func:`planners.lsml_space`'s; a goal-biased step is the straight one toward the goal's
     configuration). Both try a one-segment connection to the goal from a vertex within one
-    step of it."""
+    step of it. ``world`` (a goal in the world, :func:`world_goal`): mRRT-state's goal-biased
+    steps start from the vertex the goal rates closest, and a third of the iterations follow
+    the manifold's flow from there (``flow_bias``, ``goal_nearest`` of
+    :class:`~planners.state_tree.StateTreeConfig`)."""
     if name not in STATE_PLANNERS:
         raise RobotError(f"unknown stateful planner {name!r}; choose among {STATE_PLANNERS}")
     root = rollout.root_state(setup.start)
     if name == "cRRT-state":
-        cfg = StateTreeConfig(step_size=setup.step_size, goal_bias=goal_bias,
-                              max_iterations=max_iterations, seed=seed, max_time_s=max_time_s,
-                              connect_radius=setup.step_size)
+        cfg = StateTreeConfig(
+            step_size=setup.step_size,
+            goal_bias=goal_bias,
+            max_iterations=max_iterations,
+            seed=seed,
+            max_time_s=max_time_s,
+            connect_radius=setup.step_size,
+        )
         return StateTreePlanner(root, goal, setup.lower, setup.upper, rollout, cfg,
                                 name=name)  # fmt: skip
     models = {} if models is None else models
@@ -210,9 +219,28 @@ def state_planner(
         connect_radius=setup.step_size,
         flow_time=rollout.segment_time,
         project_goal_steps=False,
+        goal_nearest="goal" if world else "features",
+        flow_bias=WORLD_FLOW_BIAS if world else 0.0,
     )
     return StateTreePlanner(root, goal, setup.lower, setup.upper, rollout, cfg, manifold=space,
                             name=name)  # fmt: skip
+
+
+WORLD_FLOW_BIAS = 0.3
+"""mRRT-state's flow iterations toward a world goal (measured on the walk: 0.3 reached the
+placement in 2 of 3 hard seeds where none did without)."""
+
+
+def world_goal(setup: PhaseTask, rollout: StatefulRollout, robot, task=None,
+               tolerance: float = 0.01) -> WorldPlacementGoal:  # fmt: skip
+    """The walk that travels: both soles where the task's first demonstration, played in
+    physics, puts them (:func:`demonstration_placement`), each within ``tolerance`` [m], at
+    rest in the task's end support; the goal bias steers to its last configuration."""
+    from ..sim.support import Support
+
+    feet = demonstration_placement(robot, setup.task if task is None else task)
+    return WorldPlacementGoal(rollout, feet[Support.LEFT], feet[Support.RIGHT], setup.goal,
+                              tolerance, setup.end_support or "double")  # fmt: skip
 
 
 def configuration_goal(
@@ -315,8 +343,6 @@ def run_state_trial(planner: StateTreePlanner, rollout: StatefulRollout) -> dict
         "path": res.path.tolist(),
         "_result": res,
     }
-
-
 
 
 def heldout_accuracy(task, robot, *, lsml: LSMLConfig | None = None, stride: int = 1) -> dict:
@@ -428,6 +454,8 @@ __all__ = [
     "prepare_phase_task",
     "state_planner",
     "configuration_goal",
+    "world_goal",
+    "WORLD_FLOW_BIAS",
     "demonstration_placement",
     "run_state_trial",
     "heldout_accuracy",

@@ -92,7 +92,8 @@ class WorldPlacementGoal(_HeldGoal):
     """Put both soles' centres within ``tolerance`` of world positions (x, y; the soles must
     be down, which the hold's support check decides) and come to rest in ``end_support``.
 
-    The distance is the larger of the two feet's horizontal errors [m].
+    The distance is the root sum of squares of the two feet's horizontal errors [m] (a
+    measure of progress for both feet); reached needs each within ``tolerance``.
 
     Args:
         rollout: the stateful evaluator.
@@ -122,8 +123,9 @@ class WorldPlacementGoal(_HeldGoal):
         return {s: float(np.linalg.norm(sites[s][:2] - p)) for s, p in self.feet.items()}
 
     def assess(self, state) -> GoalAssessment:
-        d = max(self.errors(state).values())
-        if d > self.tolerance:
+        err = self.errors(state)
+        d = float(np.hypot(*err.values()))
+        if max(err.values()) > self.tolerance:
             return GoalAssessment(d, False, "not within tolerance")
         return self._held(state, d)
 

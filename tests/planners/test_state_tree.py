@@ -102,9 +102,9 @@ def test_vertices_are_reached_states_not_commanded_targets():
 def test_no_vertex_lies_in_the_obstacle():
     res = planner().solve()
     assert (np.linalg.norm(res.vertices.numpy() - 0.5, axis=1) >= 0.2).all()
-    assert res.invalid_reasons.get("obstacle", 0) == res.metrics.n_invalid - res.invalid_reasons.get(
-        "outside bounds", 0
-    )
+    assert res.invalid_reasons.get(
+        "obstacle", 0
+    ) == res.metrics.n_invalid - res.invalid_reasons.get("outside bounds", 0)
 
 
 def test_phase_features_include_the_scaled_velocity():

@@ -13,7 +13,7 @@ from robots.exceptions import InvalidConfigurationError, RobotError
 from robots.experiments.phase import finite_difference_velocity, phase_points, velocity_scale
 from robots.khr2hv.stateful import stateful_evaluator
 from robots.sim.state_goals import ConfigurationStateGoal, WorldPlacementGoal
-from robots.sim.state_rollout import StateRolloutConfig, StatefulRollout
+from robots.sim.state_rollout import StatefulRollout, StateRolloutConfig
 from robots.sim.support import Support
 
 
@@ -92,7 +92,7 @@ def test_a_world_placement_goal_measures_both_feet_in_the_world(rollout):
     err = g.errors(root)
     assert err[Support.LEFT] == pytest.approx(0.03) and err[Support.RIGHT] == pytest.approx(0.04)
     a = g.assess(root)
-    assert not a.reached and a.distance == pytest.approx(0.04)
+    assert not a.reached and a.distance == pytest.approx(0.05)
     here = WorldPlacementGoal(rollout, left, right, rollout.configuration(root)).assess(root)
     assert here.reached and here.samples == 1  # at rest in double support after the hold
 

@@ -7,8 +7,6 @@ import pytest
 
 from robots.experiments import phase
 from robots.khr2hv.stateful import stateful_evaluator
-from robots.sim.state_goals import WorldPlacementGoal
-from robots.sim.support import Support
 
 pytestmark = pytest.mark.slow
 
@@ -38,12 +36,11 @@ def test_mrrt_state_kicks_at_the_demonstrations_speed(robot, rollout, tmp_path_f
 def test_mrrt_state_walks_to_a_world_placement(robot, rollout, tmp_path_factory):
     setup = phase.prepare_phase_task("walk", tmp_path_factory.mktemp("cache"), robot,
                                      rollout.segment_time)  # fmt: skip
-    feet = phase.demonstration_placement(robot, "walk")
-    goal = WorldPlacementGoal(rollout, feet[Support.LEFT], feet[Support.RIGHT], setup.goal, 0.01)
+    goal = phase.world_goal(setup, rollout, robot)
     reached, models = 0, {}
     for seed in range(10):
         p = phase.state_planner("mRRT-state", setup, rollout, goal, seed, max_iterations=3000,
-                                models=models)  # fmt: skip
+                                models=models, world=True)  # fmt: skip
         rec = phase.run_state_trial(p, rollout)
         res = rec.pop("_result")
         if rec["executes"]:
