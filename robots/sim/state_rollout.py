@@ -336,8 +336,10 @@ class StatefulRollout:
         st = self.check_state(state)
         q = self.configuration(st) if q is None else np.asarray(q, dtype=float)
         full = self.robot.full(q)
-        ctrl = servo_targets(self.robot.full(self.configuration(st))[None], full[None],
-                             self._n_hold, self._dt, 0, self.robot.max_speed, self._gain)[0]  # fmt: skip
+        here = self.robot.full(self.configuration(st))[None]
+        ctrl = servo_targets(
+            here, full[None], self._n_hold, self._dt, 0, self.robot.max_speed, self._gain
+        )[0]
         reason, sup, tilt, end = self._simulate(st, ctrl, settle=True)
         return SegmentExpansion(reason == "ok", end, reason, ctrl, sup, tilt)
 

@@ -107,3 +107,26 @@ def test_finite_differences_are_exact_on_a_ramp_and_tau_balances_the_halves():
     assert p[:, :2].var(0).sum() == pytest.approx(p[:, 2:].var(0).sum())
     with pytest.raises(RobotError, match="dt"):
         finite_difference_velocity(q, 0.0)
+
+
+def test_the_capture_point_test_of_a_vertex_uses_the_hull_of_the_soles_in_contact():
+    from robots.sim.state_rollout import _inside_convex_hull
+
+    square = np.array([[0, 0], [0.1, 0], [0.1, 0.1], [0, 0.1], [0.05, 0.05]])
+    assert _inside_convex_hull(np.array([0.05, 0.05]), square, 0.0)
+    assert _inside_convex_hull(np.array([0.05, 0.05]), square, 0.04)
+    assert not _inside_convex_hull(np.array([0.05, 0.05]), square, 0.06)  # margin too wide
+    assert not _inside_convex_hull(np.array([0.11, 0.05]), square, 0.0)
+    assert not _inside_convex_hull(np.array([0.0, 0.0]), square[:2], 0.0)  # no area
+
+
+def test_a_standing_root_is_capturable_and_a_pushed_one_is_not(rollout, robot):
+    import mujoco
+
+    d = mujoco.MjData(robot.model)
+    mujoco.mj_setState(robot.model, d, rollout.root_state(), mujoco.mjtState.mjSTATE_INTEGRATION)
+    mujoco.mj_forward(robot.model, d)
+    assert rollout._capturable(d, True, True, 0.0)
+    d.qvel[robot.root_dof + 1] = 1.0  # the whole robot sliding sideways at 1 m/s
+    mujoco.mj_forward(robot.model, d)
+    assert not rollout._capturable(d, True, True, 0.0)
