@@ -1,4 +1,5 @@
-"""planners: cRRT, mRRT and their RRT-Connect variants behind one API, with the paper's metrics."""
+"""planners: cRRT, mRRT, their RRT-Connect variants and the stateful trees (cRRT-state,
+mRRT-state) behind one API, with the paper's metrics."""
 
 from .base import TreePlanner
 from .config import ManifoldRRTConfig, RRTConfig
@@ -28,6 +29,15 @@ from .space import (
     TorchLSMLSpace,
     VectorSpace,
     lsml_space,
+)
+from .state_tree import (
+    Expansion,
+    GoalAssessment,
+    StatefulEvaluator,
+    StateGoal,
+    StatePlanResult,
+    StateTreeConfig,
+    StateTreePlanner,
 )
 from .step_size import neighbour_step_size
 from .stream import RandomStream, RecordedStream
@@ -67,6 +77,13 @@ __all__ = [
     "smoothness_nrmse",
     "neighbour_step_size",
     "plot_tree",
+    "StateTreePlanner",
+    "StateTreeConfig",
+    "StatePlanResult",
+    "StatefulEvaluator",
+    "StateGoal",
+    "GoalAssessment",
+    "Expansion",
     "PlannerError",
     "InvalidProblemError",
     "InvalidConfigError",

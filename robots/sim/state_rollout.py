@@ -52,7 +52,7 @@ class StateRolloutConfig:
             lies outside the support polygon of the soles in contact, shrunk by this margin
             [m], is invalid ("capture point outside support"); None: no such check. A vertex
             is a moving state, and this is the standard test of whether it can still stop on
-            its current support: on the kick, arrivals with an upright torso (2-5 deg) but
+            its current support: on the kick, arrivals with an upright root body (2-5 deg) but
             the CoM moving off the stance foot tipped over in every hold.
         hold_time: time a goal check holds the reached configuration to see the robot come to
             rest [s] (the 0.5 s hold of a quasi-static execution, :class:`ExecutionConfig`).
@@ -125,6 +125,7 @@ class StatefulRollout:
             )
         self.segment_time = self.n_steps * self._dt
         self._n_hold = max(1, int(round(cfg.hold_time / self._dt)))
+        self._settle_steps = max(1, int(round(self.SETTLE_WINDOW_S / self._dt)))
         self.nstate = mujoco.mj_stateSize(m, INTEGRATION)
         self._data = mujoco.MjData(m)
         self._scratch = mujoco.MjData(m)
@@ -242,7 +243,7 @@ class StatefulRollout:
         n = len(ctrl)
         sens = np.empty((n, m.nsensordata))
         z = np.empty(n)
-        tail = n - min(n - 1, self.SETTLE_WINDOW)  # the step the settle window starts after
+        tail = n - min(n - 1, self._settle_steps)  # the step the settle window starts after
         state_q_tail = None
         for k in range(n):
             if k == tail:
@@ -315,10 +316,10 @@ class StatefulRollout:
             return False
         return _inside_convex_hull(self.capture_point(data), np.array(corners), margin)
 
-    SETTLE_WINDOW = 10
-    """Steps over which "did not settle" measures the joints' mean speed (displacement over
+    SETTLE_WINDOW_S = 0.05
+    """Time [s] over which "did not settle" measures the joints' mean speed (displacement over
     the window / its duration). The instantaneous speed is no measure of rest here: a
-    saturated servo on a light link (the KHR-2HV's swing ankle, forcerange 2 N m) can chatter
+    saturated servo on a light link (a swing foot joint with a 2 N m force range) can chatter
     at +-2 rad/s from step to step while the joint stays put (measured after a dynamic kick
     arrival; the quasi-static evaluator, starting at rest, does not excite it)."""
 
@@ -326,12 +327,12 @@ class StatefulRollout:
         if q_before is None:
             return float(np.abs(end[self._vall]).max())
         q_end = end[1 + self.robot.qpos_index]
-        return float(np.abs(q_end - q_before).max()) / (self.SETTLE_WINDOW * self._dt)
+        return float(np.abs(q_end - q_before).max()) / (self._settle_steps * self._dt)
 
     def hold(self, state, q=None) -> SegmentExpansion:
         """Command q (default: the state's own configuration) for ``hold_time`` from ``state``
         and judge it with every threshold, "did not settle" included (the joints' mean speed
-        over the last :attr:`SETTLE_WINDOW` steps): would the robot come to rest if the motion
+        over the last :attr:`SETTLE_WINDOW_S`): would the robot come to rest if the motion
         stopped here?"""
         st = self.check_state(state)
         q = self.configuration(st) if q is None else np.asarray(q, dtype=float)
