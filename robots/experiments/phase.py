@@ -322,6 +322,8 @@ def run_state_trial(planner: StateTreePlanner, rollout: StatefulRollout) -> dict
         replayed = rollout.replay(res.states[0], res.segments)
         exact = all(np.array_equal(a, b) for a, b in zip(replayed, res.states[1:], strict=True))
     m = res.metrics
+    from .trial import smoothness
+
     return {
         "planner": planner.name,
         "seed": planner.config.seed,
@@ -333,6 +335,7 @@ def run_state_trial(planner: StateTreePlanner, rollout: StatefulRollout) -> dict
         "n_samples": m.n_samples,
         "tree_size": m.tree_size,
         "n_invalid": m.n_invalid,
+        "smoothness": smoothness(res.path.numpy()),
         "iterations": m.iterations,
         "n_projection_failures": m.n_projection_failures,
         "planning_time_s": plan_s,

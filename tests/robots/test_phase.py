@@ -130,3 +130,29 @@ def test_a_standing_root_is_capturable_and_a_pushed_one_is_not(rollout, robot):
     d.qvel[robot.root_dof + 1] = 1.0  # the whole robot sliding sideways at 1 m/s
     mujoco.mj_forward(robot.model, d)
     assert not rollout._capturable(d, True, True, 0.0)
+
+
+def test_motion_duration_of_a_state_record_is_its_own_and_a_failed_plan_has_none(robot):
+    from robots.experiments.phase import motion_duration, motion_duration_row
+
+    recs = [
+        {"planner": "mRRT-state", "success": True, "motion_duration_s": 0.48},
+        {"planner": "mRRT-state", "success": True, "motion_duration_s": 0.52},
+        {"planner": "mRRT-state", "success": False, "motion_duration_s": None},
+    ]
+    assert motion_duration(recs[2]) is None
+    assert motion_duration_row(recs, ["mRRT-state", "cRRT-state"]) == {
+        "mRRT-state": pytest.approx(0.5),
+        "cRRT-state": None,
+    }
+    quasi = {"planner": "mRRT", "success": True, "path": [robot.stand.tolist()] * 2}
+    with pytest.raises(RobotError, match="needs the robot"):
+        motion_duration(quasi)
+    assert motion_duration(quasi, robot) == pytest.approx(0.05)  # one minimum-length segment
+
+
+def test_an_unknown_state_planner_is_refused_before_any_work(rollout):
+    from robots.experiments.phase import state_planner
+
+    with pytest.raises(RobotError, match="unknown stateful planner 'mRRT-states'"):
+        state_planner("mRRT-states", None, rollout, None, 0)
