@@ -312,7 +312,10 @@ def run_state_trial(planner: StateTreePlanner, rollout: StatefulRollout) -> dict
     ``executes`` is the verdict of the path replayed as one continuous simulation from its
     root: every replayed vertex state equal to the stored one (``replay_exact``) and the last
     hold passed (the goal's verdict, run in the plan). ``motion_duration_s`` is the segments'
-    time (the hold not included).
+    time (the hold not included). The Table 1 fields (``path_length``, ``n_samples``,
+    ``tree_size``, ``n_invalid``, ``smoothness``) are those of
+    :func:`robots.experiments.trial.run_trial`; ``_result`` is the
+    :class:`~planners.state_tree.StatePlanResult` (not JSON: pop it before writing).
     """
     t0 = time.perf_counter()
     res: StatePlanResult = planner.solve()
