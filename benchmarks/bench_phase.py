@@ -6,7 +6,9 @@ manifold's held-out accuracy.
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_phase.py heldout --task kick
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_phase.py quasi --trials 10
 
-Each prints one table and writes its records as JSON (``--out``). ``kick``: cRRT-state and
+It runs under ``mrrt``'s numerics (:mod:`torchmanifold.numerics`, pinned unless
+``MRRT_NUMERICS=native``), as the test suite does. Each prints one table and writes its records
+as JSON (``--out``). ``kick``: cRRT-state and
 mRRT-state toward the kick's last demonstrated configuration (within one step, at rest on the
 right foot after a hold), success / executes (the path replayed as one continuous simulation
 reproduces every vertex state bit for bit and its end holds) / motion duration against the
@@ -18,6 +20,11 @@ distance travelled and per-foot error.
 """
 
 from __future__ import annotations
+
+if __name__ == "__main__":  # mrrt's numerics (pinned), before torch, NumPy or MuJoCo load
+    from torchmanifold import numerics
+
+    numerics.apply()
 
 import argparse
 import json

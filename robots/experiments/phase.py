@@ -184,7 +184,7 @@ def state_planner(
     :func:`planners.lsml_space`'s; a goal-biased step is the straight one toward the goal's
     configuration). Both try a one-segment connection to the goal from a vertex within one
     step of it. ``world`` (a goal in the world, :func:`world_goal`): mRRT-state's goal-biased
-    steps start from the vertex the goal rates closest, and a third of the iterations follow
+    steps start from the vertex the goal rates closest, and half of the iterations follow
     the manifold's flow from there (``flow_bias``, ``goal_nearest`` of
     :class:`~planners.state_tree.StateTreeConfig`)."""
     if name not in STATE_PLANNERS:
@@ -226,9 +226,10 @@ def state_planner(
                             name=name)  # fmt: skip
 
 
-WORLD_FLOW_BIAS = 0.3
-"""mRRT-state's flow iterations toward a world goal (measured on the walk: 0.3 reached the
-placement in 2 of 3 hard seeds where none did without)."""
+WORLD_FLOW_BIAS = 0.5
+"""mRRT-state's flow iterations toward a world goal (measured on the walk, 10 seeds, 5000
+iterations, pinned numerics: 0.5 reached the placement in 7, 0.3 (3000 iterations) in 5;
+without flow iterations none of 3 hard seeds did)."""
 
 
 def world_goal(setup: PhaseTask, rollout: StatefulRollout, robot, task=None,
