@@ -35,7 +35,7 @@ def test_mrrt_state_kicks_at_the_demonstrations_speed(robot, rollout, tmp_path_f
 
 @pytest.mark.xfail(
     reason="the issue asks >= 8 of 10; measured 7 of 10 (pinned numerics, 5000 iterations): "
-    "seeds 7-9 stall 13-20 mm from the placement",
+    "seeds 7-9 stall 16-39 mm from the placement",
     strict=False,
 )
 def test_mrrt_state_walks_to_a_world_placement(robot, rollout, tmp_path_factory):
