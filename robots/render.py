@@ -1,4 +1,6 @@
-"""Headless rendering of the humanoid: a configuration to PNG, a path to a filmstrip and a GIF."""
+"""Headless rendering of a robot in its scene: a configuration to PNG, a path or an executed
+motion to a filmstrip and a GIF. A floating-base robot is framed on its base; a robot whose
+driver gives a ``camera`` framing (:func:`renderer_for`) is framed by it."""
 
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ from .sim.execution import ExecutionResult
 
 
 class Renderer:
-    """Offscreen renderer of the humanoid in its scene (MuJoCo's EGL backend on the CPU).
+    """Offscreen renderer of a robot in its scene (MuJoCo's EGL backend on the CPU).
 
     ``robots`` sets ``MUJOCO_GL=egl`` before importing mujoco unless the variable is already
     set. Without EGL (Debian: libegl1 libgl1-mesa-dri) construction raises :class:`RenderError`.
@@ -26,6 +28,8 @@ class Renderer:
         distance: camera distance from the torso [m].
         azimuth: camera azimuth [deg] (0 looks along +x, 90 along +y).
         elevation: camera elevation [deg].
+        lookat: (3,) a fixed camera target [m]; None: the floating base's position at
+            0.15 m height (a robot with ``root_qpos``).
     """
 
     def __init__(
@@ -36,8 +40,15 @@ class Renderer:
         distance: float = 0.75,
         azimuth: float = 150.0,
         elevation: float = -12.0,
+        lookat=None,
     ) -> None:
         self.robot = robot
+        self.lookat = None if lookat is None else np.asarray(lookat, dtype=float)
+        if self.lookat is None and not hasattr(robot, "root_qpos"):
+            raise RenderError("a robot without a floating base needs a fixed camera lookat")
+        if self.lookat is not None and (self.lookat.shape != (3,)
+                                        or not np.isfinite(self.lookat).all()):  # fmt: skip
+            raise RenderError(f"lookat must be a finite (3,) point [m]; got {lookat!r}")
         try:
             self._renderer = mujoco.Renderer(robot.model, height=height, width=width)
         except Exception as e:  # noqa: BLE001  (GL backends fail with many exception types)
@@ -57,7 +68,8 @@ class Renderer:
 
         Args:
             qpos: (nq,) position (free joint included).
-            lookat: (3,) camera target; default the torso position at 0.15 m height.
+            lookat: (3,) camera target; default the renderer's fixed one, else the floating
+                base's position at 0.15 m height.
 
         Returns:
             (H, W, 3) uint8 image.
@@ -65,8 +77,13 @@ class Renderer:
         m, d = self.robot.model, self._data
         d.qpos[:] = qpos
         mujoco.mj_forward(m, d)
-        r0 = self.robot.root_qpos
-        target = np.array([qpos[r0], qpos[r0 + 1], 0.15]) if lookat is None else lookat
+        if lookat is not None:
+            target = lookat
+        elif self.lookat is not None:
+            target = self.lookat
+        else:
+            r0 = self.robot.root_qpos
+            target = np.array([qpos[r0], qpos[r0 + 1], 0.15])
         self._cam.lookat[:] = target
         self._renderer.update_scene(d, self._cam)
         return self._renderer.render().copy()
@@ -83,6 +100,18 @@ class Renderer:
             qpos = self.robot.place_on_foot(q, stance).qpos
             frames.append(self.frame(qpos, lookat=np.array([0.0, 0.0, 0.15])))
         return frames
+
+
+def renderer_for(driver, robot, width: int = 320, height: int = 320) -> Renderer:
+    """A renderer of a registered robot: framed by its driver's ``camera`` ((look-at (3,) [m],
+    distance [m], azimuth [deg], elevation [deg])) where it has one, else the floating-base
+    defaults of :class:`Renderer`."""
+    camera = getattr(driver, "camera", None)
+    if camera is None:
+        return Renderer(robot, width, height)
+    lookat, distance, azimuth, elevation = camera
+    return Renderer(robot, width, height, distance=distance, azimuth=azimuth,
+                    elevation=elevation, lookat=lookat)  # fmt: skip
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:
@@ -126,9 +155,10 @@ def render_path(
     return frames
 
 
-def _render(robot: Robot, renderer: Renderer | None, draw) -> list[np.ndarray]:
-    """``draw(renderer)`` with the given renderer, or with a temporary one that is closed."""
-    r = renderer or Renderer(robot)
+def _render(robot: Robot, renderer: Renderer | None, draw, lookat=None) -> list[np.ndarray]:
+    """``draw(renderer)`` with the given renderer, or with a temporary one (looking at
+    ``lookat``) that is closed."""
+    r = renderer or Renderer(robot, lookat=lookat)
     try:
         return draw(r)
     finally:
@@ -158,7 +188,7 @@ def render_execution(
     fixed on the start position.
 
     Args:
-        robot: the humanoid.
+        robot: a floating-base robot (its ``root_qpos``).
         result: from :func:`execute`.
         filmstrip_png: optional path of an n_frames filmstrip.
         gif: optional path of the animated GIF.
@@ -169,12 +199,49 @@ def render_execution(
     Returns:
         The rendered (H, W, 3) uint8 frames.
     """
-    step = max(1, round(1.0 / (fps * result.trajectory.dt)))
-    idx = list(range(0, len(result.qpos), step))
-    if idx[-1] != len(result.qpos) - 1:
-        idx.append(len(result.qpos) - 1)
     root = robot.root_qpos
     look = np.array([result.qpos[0, root], result.qpos[0, root + 1], 0.15])
-    frames = _render(robot, renderer, lambda r: [r.frame(result.qpos[i], lookat=look) for i in idx])
+    return render_motion(robot, result.qpos, result.trajectory.dt, filmstrip_png, gif,
+                         n_frames, fps, renderer, lookat=look)  # fmt: skip
+
+
+def render_motion(
+    robot,
+    qpos: np.ndarray,
+    dt: float,
+    filmstrip_png=None,
+    gif=None,
+    n_frames: int = 6,
+    fps: float = 20.0,
+    renderer: Renderer | None = None,
+    lookat=None,
+) -> list[np.ndarray]:
+    """Render a recorded physical motion of any robot: frames every 1 / fps of simulated time
+    (the GIF plays in real time) and the last state.
+
+    Args:
+        robot: the robot (its ``model``).
+        qpos: (S, nq) the model's positions, one row per physics step of ``dt`` [s].
+        dt: the time between rows [s], > 0.
+        filmstrip_png, gif, n_frames, fps, renderer: as :func:`render_execution`.
+        lookat: (3,) camera target [m]; None: the renderer's own.
+
+    Returns:
+        The rendered (H, W, 3) uint8 frames.
+
+    Raises:
+        RenderError: an empty motion, a bad ``dt`` or ``fps``.
+    """
+    qpos = np.asarray(qpos, dtype=float)
+    if qpos.ndim != 2 or len(qpos) == 0:
+        raise RenderError(f"qpos must be a non-empty (S, nq) motion; got shape {qpos.shape}")
+    if not (np.isfinite(dt) and dt > 0 and np.isfinite(fps) and fps > 0):
+        raise RenderError(f"dt and fps must be finite and > 0; got dt={dt!r}, fps={fps!r}")
+    step = max(1, round(1.0 / (fps * dt)))
+    idx = list(range(0, len(qpos), step))
+    if idx[-1] != len(qpos) - 1:
+        idx.append(len(qpos) - 1)
+    frames = _render(robot, renderer, lambda r: [r.frame(qpos[i], lookat=lookat) for i in idx],
+                     lookat)  # fmt: skip
     _save(frames, filmstrip_png, gif, n_frames, fps)
     return frames

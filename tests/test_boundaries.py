@@ -103,11 +103,12 @@ def _robot_mentions(paths) -> list[str]:
 
 
 def test_robot_agnostic_modules_name_no_robot():
-    """The task-space goals, the experiments (trial core, Table 1, goals, sweep, report, CLI)
-    and the registry name no robot: each task's robot comes from robots/data/robots.toml."""
+    """The task-space goals, the experiments (trial core, Table 1, goals, sweep, report, CLI),
+    the viewer, the renderer and the registry name no robot: each task's robot comes from
+    robots/data/robots.toml."""
     root = Path(__file__).resolve().parents[1] / "robots"
-    paths = [root / "task_goals.py", root / "registry.py"]
-    paths += sorted(root.glob("experiments/**/*.py"))
+    paths = [root / "task_goals.py", root / "registry.py", root / "render.py"]
+    paths += sorted(root.glob("experiments/**/*.py")) + sorted(root.glob("viewer/*.py"))
     assert _robot_mentions(paths) == []
 
 

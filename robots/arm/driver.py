@@ -36,6 +36,14 @@ class ArmDriver:
         "where the goal configuration puts it."
     )
 
+    camera: tuple = ((0.4, 0.0, 0.2), 2.0, 90.0, -22.0)
+    """How a picture of it is framed (the viewer's initial camera, ``mrrt execute --gif``):
+    (look-at point (3,) [m], distance [m], azimuth [deg], elevation [deg]) as MuJoCo's free
+    camera takes them: the table and the obstacle seen from the front (-y)."""
+    viewer_chart: tuple = ((1.35, 0.0, 0.35), 0.5)
+    """Where the viewer draws the manifold's chart: (centre (3,) [m], the demonstrations'
+    largest extent [m]), beside the table in the x-z plane facing the camera."""
+
     def load(self):
         from .robot import load
 
@@ -84,7 +92,10 @@ class ArmDriver:
         from .execution import execute
         from .tasks import TASKS
 
-        res = execute(robot, path, execution, evaluator, TASKS.get(task), target)
+        return self._record(execute(robot, path, execution, evaluator, TASKS.get(task), target))
+
+    @staticmethod
+    def _record(res) -> dict:
         return {
             "executable": bool(res.valid),
             "exec_reason": res.reason,
@@ -94,6 +105,40 @@ class ArmDriver:
             "tracking_error_rad": res.tracking_error,
             "exec_violation": res.violation,
         }
+
+    def execute_motion(self, robot, evaluator, path, execution, *, task, target):
+        """:meth:`execute`, and the executed motion for a viewer or a renderer.
+
+        Returns:
+            (record, motion): the record as :meth:`execute`'s; motion {"time": (S + 1,) [s],
+            "qpos": (S + 1, nq) the model's positions (row 0: the start at rest),
+            "q": (S + 1, dim) the planned joints' angles in them [rad], "vertex_times": (T,)
+            when each vertex is commanded [s], "dt": the physics step [s]}.
+        """
+        import numpy as np
+
+        from ..sim import ExecutionConfig
+        from .execution import execute, segment_times
+        from .tasks import TASKS
+
+        p = np.asarray(path, dtype=float)
+        cfg = execution or ExecutionConfig()
+        res = execute(robot, p, cfg, evaluator, TASKS.get(task), target)
+        m = robot.model
+        qpos = np.tile(m.qpos0, (len(res.qpos) + 1, 1))
+        qpos[0, robot.qpos_index] = p[0]
+        qpos[1:, robot.qpos_index] = res.qpos
+        dt = float(m.opt.timestep)
+        times = segment_times(robot, p, cfg) if len(p) > 1 else np.zeros(0)
+        steps = np.maximum(1, np.ceil(times / dt))  # as execute steps each segment
+        motion = {
+            "time": np.arange(len(qpos)) * dt,
+            "qpos": qpos,
+            "q": qpos[:, robot.qpos_index],
+            "vertex_times": np.concatenate([[0.0], np.cumsum(steps)]) * dt,
+            "dt": dt,
+        }
+        return self._record(res), motion
 
     def measure(self, robot, task: str, path) -> dict | None:
         """The task's true constraint along a path's straight edges at the evaluator's

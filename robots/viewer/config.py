@@ -44,7 +44,8 @@ class ViewerConfig:
         lsml: training settings of a manifold that is not in the cache; None: ``LSMLConfig()``.
         speed: playback speed, a multiple of real time, in [0.05, 10].
         fps: playback frames per second, in [1, 120].
-        chart_size: the demonstrations' largest extent in the chart drawing [m], in (0, 10].
+        chart_size: the demonstrations' largest extent in the chart drawing [m], in (0, 10];
+            None: the robot's (its driver's ``viewer_chart``; else 0.3 m).
     """
 
     host: str = "127.0.0.1"
@@ -58,7 +59,7 @@ class ViewerConfig:
     lsml: LSMLConfig | None = None
     speed: float = 1.0
     fps: float = 30.0
-    chart_size: float = 0.3
+    chart_size: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.host, str) or not self.host:
@@ -73,7 +74,8 @@ class ViewerConfig:
             raise ViewerError(f"seed must be an integer in [0, 2**63); got {s!r}")
         _number("speed", self.speed, 0.05, 10)
         _number("fps", self.fps, 1, 120)
-        _number("chart_size", self.chart_size, 1e-6, 10)
+        if self.chart_size is not None:
+            _number("chart_size", self.chart_size, 1e-6, 10)
         for name, kind in (("settings", PlannerSettings), ("execution", ExecutionConfig),
                            ("goal", TaskGoalConfig), ("lsml", LSMLConfig)):  # fmt: skip
             v = getattr(self, name)
@@ -95,14 +97,17 @@ class ReleaseOutcome:
     """What releasing the target did.
 
     Attributes:
-        target: (3,) the swing-sole target in the stance frame [m].
+        target: (3,) the target of the robot's task frame [m]: a floating base's swing sole
+            in the stance frame, a fixed-base robot's task frame in the world frame.
         status: "executed" (a path was found and the motion passes every check),
             "not executable" (found, but the motion fails), "no path", "unreachable" or
             "unstable" (the goal solver's), or "error".
         message: one line for the page.
-        goal: the goal solver's result (``robots.TaskGoalResult``), or None.
+        goal: the goal solver's result (``robots.TaskGoalResult``; a fixed-base robot: the
+            (dim,) goal configuration its driver's ``solve_target`` gave), or None.
         record: the planning trial's record (``robots.experiments.run_trial``), or None.
-        execution: the executed motion (``robots.ExecutionResult``), or None.
+        execution: the executed motion (``robots.ExecutionResult``; a fixed-base robot: its
+            driver's execution record), or None.
         solve_s, plan_s, execute_s: time in the goal solver, the planner and the execution [s].
         time_to_motion_s: from the release to the new motion's first frame sent to the page
             (with the tree, the verdict and the chart) [s].

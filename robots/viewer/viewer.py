@@ -17,6 +17,7 @@ import numpy as np
 import torch
 
 from ..exceptions import RobotError, ViewerError
+from ..registry import registry
 from ..sim import Robot, RolloutConfig, RolloutEvaluator, execute, execute_trajectory
 from ..sim.support import Support
 from . import files
@@ -108,6 +109,26 @@ class Motion:
     def duration(self) -> float:
         return float(self.time[-1])
 
+    @property
+    def valid(self) -> bool:
+        """The motion passes every check."""
+        return bool(self.result.valid)
+
+    @property
+    def dt(self) -> float:
+        """The time between states [s]."""
+        return float(self.result.trajectory.dt)
+
+    @property
+    def start_qpos(self) -> np.ndarray:
+        """(nq,) the model's position at the start."""
+        return self.result.qpos[0]
+
+    @property
+    def end_qpos(self) -> np.ndarray:
+        """(nq,) the model's position at the end."""
+        return self.result.end_qpos
+
     def index(self, t: float) -> int:
         """The state at time t [s] (the last one at or before it)."""
         return int(np.clip(np.searchsorted(self.time, t, side="right") - 1, 0, len(self.time) - 1))
@@ -139,6 +160,73 @@ class Motion:
             f"End support: {r.end_support}; max tilt {r.max_tilt_deg:.1f} deg; "
             f"{n} segments, {self.duration:.2f} s"
         )
+        return "  \n".join(lines)
+
+
+class RecordedMotion(Motion):
+    """A fixed-base robot's executed motion as the page plays it: what its driver's
+    ``execute_motion`` returns.
+
+    Attributes:
+        label: what it is.
+        result: the driver's execution record (``executable``, ``exec_reason``,
+            ``exec_failed_segment``, ``task_error_mm``, and the robot's own fields such as
+            ``tracking_error_rad`` and ``exec_violation``).
+        time, poses, path, vertex_times, target: as :class:`Motion` (the target in the world
+            frame).
+        q: (S + 1, dim) the planned joints' angles in each state [rad].
+        task_frame: what the target is the position of (the driver's ``task_frame``).
+    """
+
+    def __init__(self, label: str, record: dict, states: dict, path, geoms: RobotGeoms,
+                 target=None, task_frame: str = "the task frame") -> None:  # fmt: skip
+        self.label, self.result, self.task_frame = label, record, task_frame
+        self.time = np.asarray(states["time"], dtype=float)
+        self._qpos = np.asarray(states["qpos"], dtype=float)
+        self.q = np.asarray(states["q"], dtype=float)
+        self.poses = geoms.poses(self._qpos)
+        self.path = np.asarray(path, dtype=float)
+        self.vertex_times = np.asarray(states["vertex_times"], dtype=float)
+        self._dt = float(states["dt"])
+        self.target = None if target is None else np.asarray(target, dtype=float)
+
+    @property
+    def valid(self) -> bool:
+        return bool(self.result["executable"])
+
+    @property
+    def dt(self) -> float:
+        return self._dt
+
+    @property
+    def start_qpos(self) -> np.ndarray:
+        return self._qpos[0]
+
+    @property
+    def end_qpos(self) -> np.ndarray:
+        return self._qpos[-1]
+
+    def verdict(self) -> str:
+        """Markdown: the verdict, the first failing segment, the task-space error, the servo
+        tracking error and the task's known constraint along the executed motion."""
+        r, n = self.result, len(self.path) - 1
+        lines = [f"**{self.label}**", ""]
+        if self.valid:
+            lines.append("Verdict: **executes** (every check passes)")
+        else:
+            lines.append(f"Verdict: **fails: {r['exec_reason']}**")
+            seg = r.get("exec_failed_segment")
+            if seg is not None:
+                lines.append(f"First failing segment: **{seg}** of {n}")
+        err = r.get("task_error_mm")
+        lines.append(f"Task-space error ({self.task_frame}): "
+                     + ("n/a (no target)" if err is None else f"**{err:.1f} mm**"))  # fmt: skip
+        if r.get("tracking_error_rad") is not None:
+            lines.append(f"Largest servo tracking error: {r['tracking_error_rad']:.4f} rad")
+        for k, v in (r.get("exec_violation") or {}).items():
+            lines.append(f"Known constraint along the motion: {k} max **{v['max']:.3g}**, "
+                         f"mean {v['mean']:.3g}")  # fmt: skip
+        lines.append(f"{n} segments, {self.duration:.2f} s")
         return "  \n".join(lines)
 
 
@@ -225,10 +313,9 @@ class Viewer:
             as_task(task)  # a bad task fails here, before any work
         viser = _import_viser()
         check_port_free(cfg.host, cfg.port)
+        self.driver = _driver_of(task, robot)
         if robot is None:
-            from .. import load
-
-            robot = load()
+            robot = self.driver.load()
         self.robot = robot
         self._stopping = threading.Event()
         self._lock = threading.RLock()  # the motion, the time and the scene's playback state
@@ -240,7 +327,8 @@ class Viewer:
         self._t = 0.0
         self._playing = False
         self._speed = float(cfg.speed)
-        self._evaluator = RolloutEvaluator(robot, RolloutConfig(nthread=1))
+        self._evaluator = self._make_evaluator(None)
+        self._evaluator_task: str | None = None
         with contextlib.redirect_stdout(io.StringIO()):  # viser's banner: we print our URL
             self.server = viser.ViserServer(host=cfg.host, port=cfg.port, verbose=False)
         try:
@@ -262,6 +350,18 @@ class Viewer:
             self.load(task)
         elif task is not None:
             self._loading = self._worker.submit(self._load, task)
+
+    @property
+    def fixed_base(self) -> bool:
+        """The robot is bolted down: the target is its task frame in the world frame."""
+        return bool(self.driver.fixed_base)
+
+    def _make_evaluator(self, task: str | None):
+        """The evaluator of the robot's ``task`` (None: before a task): a floating base's
+        rollout evaluator (one thread), or the driver's evaluator of the task."""
+        if not self.fixed_base:
+            return RolloutEvaluator(self.robot, RolloutConfig(nthread=1))
+        return self.driver.evaluator(self.robot, task or "", None)
 
     # ------------------------------------------------------------------ life cycle
 
@@ -342,8 +442,7 @@ class Viewer:
     def _build_page(self) -> None:
         s, g = self.server, self.server.gui
         s.scene.set_up_direction("+z")
-        s.initial_camera.position = CAMERA_POSITION
-        s.initial_camera.look_at = CAMERA_LOOK_AT
+        s.initial_camera.position, s.initial_camera.look_at = self._camera()
         s.scene.add_light_directional("/sun", intensity=1.5, position=(1, -2, 3))
         self.geoms = RobotGeoms(s.scene, self.robot)
         self.target = s.scene.add_transform_controls(
@@ -360,7 +459,7 @@ class Viewer:
             self._speed_slider = g.add_slider("speed", 0.05, 2.0, 0.05, self._speed)
             self._verdict = g.add_markdown("")
         with g.add_folder("Target and planner"):
-            g.add_markdown("Drag the gizmo at the swing foot and release it to plan there.")
+            self._target_help = g.add_markdown(self._target_text())
             self._planner = g.add_dropdown("planner", PLANNER_NAMES,
                                            initial_value=self.config.planner)
             self._seed = g.add_number("seed", self.config.seed, min=0, step=1)
@@ -404,6 +503,51 @@ class Viewer:
     def _say(self, text: str) -> None:
         self._status.content = text
 
+    def _camera(self) -> tuple[tuple, tuple]:
+        """(position, look-at) of the page's camera [m]: the driver's ``camera`` framing
+        (MuJoCo's free-camera look-at, distance, azimuth, elevation) where it has one."""
+        cam = getattr(self.driver, "camera", None)
+        if cam is None:
+            return CAMERA_POSITION, CAMERA_LOOK_AT
+        look, dist, az, el = cam
+        a, e = math.radians(az), math.radians(el)
+        ahead = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+        pos = np.asarray(look, dtype=float) - dist * ahead
+        return tuple(float(v) for v in pos), tuple(float(v) for v in look)
+
+    def _chart_layout(self) -> tuple[tuple, float]:
+        """(centre (3,) [m], the demonstrations' extent [m]) of the chart drawing."""
+        layout = getattr(self.driver, "viewer_chart", None)
+        pos, size = (CHART_POSITION, 0.3) if layout is None else layout
+        return pos, size if self.config.chart_size is None else self.config.chart_size
+
+    def _target_text(self) -> str:
+        if not self.fixed_base:
+            return "Drag the gizmo at the swing foot and release it to plan there."
+        return (f"Drag the gizmo ({self.driver.task_frame}) and release it to plan there: its "
+                "configuration is solved by the robot's inverse kinematics.")  # fmt: skip
+
+    def _use_robot(self, drv) -> None:
+        """Show the robot of ``drv`` (a task of another robot was loaded): its model, its
+        geoms, the camera framing it."""
+        if drv.name == self.driver.name:
+            return
+        robot = drv.load()
+        with self._lock:
+            for h in self.geoms.bodies:
+                h.remove()
+            self.driver, self.robot = drv, robot
+            self.geoms = RobotGeoms(self.server.scene, robot)
+            self.motion = None
+            self.reached.visible = self.target.visible = False
+            self._evaluator.close()
+            self._evaluator, self._evaluator_task = self._make_evaluator(None), None
+            self._target_help.content = self._target_text()
+            pos, look = self._camera()
+            self.server.initial_camera.position, self.server.initial_camera.look_at = pos, look
+            for c in self.server.get_clients().values():
+                c.camera.position, c.camera.look_at = pos, look
+
     # ------------------------------------------------------------------ loading
 
     def _load(self, task) -> None:
@@ -415,9 +559,13 @@ class Viewer:
         from ..sim import Kinematics
 
         t = as_task(task)
+        self._use_robot(registry().driver(t.robot))
         self._say(f"Loading **{t.name}**: its manifold from the cache in "
                   f"{self.config.cache_dir}, or training it...")  # fmt: skip
         setup = prepare_task(t, self.config.cache_dir, lsml=self.config.lsml, robot=self.robot)
+        if self.fixed_base and self._evaluator_task != t.name:  # its allowed contacts
+            self._evaluator.close()
+            self._evaluator, self._evaluator_task = self._make_evaluator(t.name), t.name
         model = torchmanifold.load(setup.checkpoint)
         sel = setup.trajectories or range(len(t.demonstrations.trajectories))
         trajs = [np.asarray(t.demonstrations.trajectories[i], dtype=float) for i in sel]
@@ -426,10 +574,15 @@ class Viewer:
             if self.chart is not None:
                 self.chart.frame.remove()
             self.task, self.setup, self.model, self._models = t, setup, model, {}
+            self.chart_trajectories = trajs
             self._models[setup.checkpoint] = model
-            self.kinematics = Kinematics(self.robot)
-            self.chart = ChartView(self.server.scene, chart, trajs, "/chart", CHART_POSITION,
-                                   CHART_WXYZ, self.config.chart_size)  # fmt: skip
+            self.kinematics = None if self.fixed_base else Kinematics(self.robot)
+            pos, size = self._chart_layout()
+            self.chart = ChartView(self.server.scene, chart, trajs, "/chart", pos, CHART_WXYZ,
+                                   size)  # fmt: skip
+        if self.fixed_base:
+            self._load_fixed(t, setup, model, trajs)
+            return
         self._title.content = (
             f"### mrrt view: {t.name}\nmanifold d = {model.manifold_dim}, "
             f"{'cached' if setup.training.get('cached') else 'trained'}; stance foot "
@@ -444,10 +597,39 @@ class Viewer:
         self._place_target(goal_foot)
         self._say(f"Ready: **{t.name}**. Play the demonstration, or drag the target.")
 
+    def _load_fixed(self, t, setup, model, trajs) -> None:
+        """A fixed-base robot's task: its first demonstration executed by its driver, the
+        target at the task frame of the setup's goal (world frame)."""
+        drv = self.driver
+        self._title.content = (
+            f"### mrrt view: {t.name}\nmanifold d = {model.manifold_dim}, "
+            f"{'cached' if setup.training.get('cached') else 'trained'}; robot {drv.name} "
+            f"(fixed base)" + (f", query {setup.query}" if setup.query else "")
+        )
+        goal = np.asarray(drv.task_point(self.robot, setup.goal, None), dtype=float)
+        self._show(self._execute_fixed(f"{t.name}: the original demonstration, executed",
+                                       trajs[0], None), trajs[0], None, {})  # fmt: skip
+        self._place_target(goal)
+        self._say(f"Ready: **{t.name}**. Play the demonstration, or drag the target.")
+
+    def _execute_fixed(self, label: str, path, target) -> RecordedMotion:
+        """Execute a (T, dim) path through the driver (target (3,) in the world frame [m];
+        None: where the path's last vertex puts the task frame)."""
+        drv, path = self.driver, np.asarray(path, dtype=float)
+        if target is None:
+            target = drv.task_point(self.robot, path[-1], None)
+        rec, states = drv.execute_motion(self.robot, self._evaluator, path,
+                                         self.config.execution, task=self.setup.task,
+                                         target=np.asarray(target, dtype=float))  # fmt: skip
+        return RecordedMotion(label, rec, states, path, self.geoms, target, drv.task_frame)
+
     # ------------------------------------------------------------------ showing
 
     def _stance_frame(self, qpos0: np.ndarray) -> tuple[np.ndarray, float]:
-        """Origin (3,) and heading [rad] of the stance sole in a motion's first state."""
+        """Origin (3,) and heading [rad] of the stance sole in a motion's first state (a
+        fixed-base robot: the world frame)."""
+        if self.fixed_base:
+            return np.zeros(3), 0.0
         m = self.robot.model
         d = mujoco.MjData(m)
         d.qpos[:] = qpos0
@@ -476,19 +658,24 @@ class Viewer:
         with self._lock:
             legend = self.chart.show(np.asarray(path, dtype=float), expansions)
             self.motion = motion
-            self._frame = self._stance_frame(motion.result.qpos[0])
+            self._frame = self._stance_frame(motion.start_qpos)
             self._t = 0.0
             self._time.max = max(motion.duration, 1e-3)
-            self._time.step = float(motion.result.trajectory.dt)
+            self._time.step = motion.dt
             self._verdict.content = motion.verdict()
             self._legend.content = _legend_html(legend, expansions, extra)
-            r = motion.result
-            swing = self.robot.sites[Support.side(self.setup.stance).other]
-            self.reached.position = _site_pos(self.robot, r.end_qpos, swing)
-            self.reached.color = (44, 160, 44) if r.valid else (214, 39, 40)
+            self.reached.position = self._reached(motion)
+            self.reached.color = (44, 160, 44) if motion.valid else (214, 39, 40)
             self.reached.visible = True
             self._draw(0.0)
         self.server.flush()
+
+    def _reached(self, motion: Motion) -> np.ndarray:
+        """(3,) where the motion's end puts the task frame (the swing sole), world frame [m]."""
+        if self.fixed_base:
+            return np.asarray(self.driver.task_point(self.robot, motion.q[-1], None), float)
+        swing = self.robot.sites[Support.side(self.setup.stance).other]
+        return _site_pos(self.robot, motion.end_qpos, swing)
 
     def _draw(self, t: float) -> None:
         m = self.motion
@@ -589,6 +776,8 @@ class Viewer:
         xs = ", ".join(f"{v * 1e3:.0f}" for v in x)
         self._release.content = f"Target ({xs}) mm: solving the goal..."
         out = ReleaseOutcome(target=x, status="error", message="")
+        if self.fixed_base:
+            return self._release_fixed(out, planner, seed, xs, t0, from_page)
         try:
             goal = solve_task_goal(
                 self.robot, self.model, x, stance=setup.stance, end_support=setup.end_support,
@@ -634,6 +823,65 @@ class Viewer:
             out.message = (
                 f"{out.status}: {planner} found {len(path)} vertices in {out.plan_s:.1f} s"
                 + ("" if res.valid else f"; the motion fails ({res.reason})")
+            )
+            if from_page:
+                self.play()
+        except Exception as e:
+            from planners import PlannerError
+            from torchmanifold import TorchManifoldError
+
+            if not isinstance(e, RobotError | PlannerError | TorchManifoldError):
+                raise
+            out.status, out.message = "error", f"error: {e}"
+        return self._report(out, from_page)
+
+    def _release_fixed(self, out: ReleaseOutcome, planner: str, seed: int, xs: str, t0: float,
+                       from_page: bool) -> ReleaseOutcome:  # fmt: skip
+        """A fixed-base robot's release: the goal configuration by the driver's
+        ``solve_target`` from the demonstrations (as ``mrrt plan --target``), the same trial
+        as the CLI's, the path executed by the driver."""
+        from ..experiments.trial import run_trial
+
+        drv, setup, x = self.driver, self.setup, out.target
+        try:
+            near = np.concatenate([np.asarray(q, dtype=float) for q in self.chart_trajectories])
+            try:
+                goal_q = np.asarray(drv.solve_target(self.robot, setup.task, x, near), float)
+            except RobotError as e:
+                out.status, out.message = "unreachable", f"unreachable: {e}"
+                out.solve_s = time.perf_counter() - t0
+                return self._report(out, from_page)
+            out.goal, out.solve_s = goal_q, time.perf_counter() - t0
+            self._release.content = f"Target ({xs}) mm: planning with {planner}, seed {seed}..."
+            rec_ev = _CancellableEvaluator(self._evaluator, self._stopping)
+            t1 = time.perf_counter()
+            rec = run_trial(setup, planner, seed, self.config.settings, robot=self.robot,
+                            evaluator=rec_ev, models=self._models,
+                            goal=goal_q.tolist())  # fmt: skip
+            out.record, out.plan_s = rec, time.perf_counter() - t1
+            if self._stopping.is_set():
+                out.message = "cancelled: the viewer stopped"
+                return out
+            path = np.asarray(rec["path"], dtype=float)
+            if not rec["success"]:
+                out.status = "no path"
+                out.message = f"no path: {rec['stop_reason']}"
+                with self._lock:
+                    self.pause()
+                    exp = rec_ev.expansions()
+                    legend = self.chart.show(path, exp)
+                    self._legend.content = _legend_html(legend, exp, {"metrics": rec})
+                    self._verdict.content = f"**no path** to ({xs}) mm: {rec['stop_reason']}"
+                return self._report(out, from_page)
+            t2 = time.perf_counter()
+            motion = self._execute_fixed(f"{planner}, seed {seed}, to ({xs}) mm", path, x)
+            out.execution, out.execute_s = motion.result, time.perf_counter() - t2
+            self._show(motion, path, rec_ev.expansions(), {"metrics": rec})
+            out.time_to_motion_s = time.perf_counter() - t0
+            out.status = "executed" if motion.valid else "not executable"
+            out.message = (
+                f"{out.status}: {planner} found {len(path)} vertices in {out.plan_s:.1f} s"
+                + ("" if motion.valid else f"; the motion fails ({motion.result['exec_reason']})")
             )
             if from_page:
                 self.play()
@@ -719,6 +967,8 @@ class Viewer:
         if self.setup is None:
             raise ViewerError(f"{label}: names no task, and none is loaded")
         setup = self.setup
+        if self.fixed_base:
+            return self._open_fixed(opened, meta, q, label, goal_q)
         stance = meta.get("stance") or setup.stance
         end_support = meta.get("end_support") or setup.end_support
         target = meta.get("target")
@@ -738,6 +988,35 @@ class Viewer:
             self._place_target(target)
         self._say(f"Opened {label}")
         return motion
+
+    def _open_fixed(self, opened, meta: dict, q, label: str, goal_q) -> RecordedMotion:
+        """Show a fixed-base robot's path: executed by its driver (the target: the file's,
+        else where its goal puts the task frame)."""
+        if opened.kind == "trajectory":
+            raise ViewerError(f"{label}: an exported servo trajectory is a floating base's; "
+                              f"robot {self.driver.name!r} is fixed-base")  # fmt: skip
+        self.robot.check(q, name=f"{label}: vertex")
+        target = meta.get("target")
+        if target is None and goal_q is not None:
+            target = self.driver.task_point(self.robot, goal_q, None)
+        motion = self._execute_fixed(label, q, target)
+        self._show(motion, q, None, {"metrics": meta} if meta else {})
+        self._place_target(motion.target)
+        self._say(f"Opened {label}")
+        return motion
+
+
+def _driver_of(task, robot):
+    """The registry driver of ``robot`` (by its planning joints; an unregistered robot: the
+    default's), else of ``task``'s robot, else the default robot's."""
+    reg = registry()
+    if robot is not None:
+        return reg.driver(reg.robot_for_joints(getattr(robot, "planning_joints", ())))
+    if task is not None:
+        from ..demonstrations import as_task
+
+        return reg.driver(as_task(task).robot)
+    return reg.driver()
 
 
 def _site_pos(robot: Robot, qpos: np.ndarray, sid: int) -> np.ndarray:
@@ -780,4 +1059,4 @@ def _esc(s: str) -> str:
     return str(s).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 
 
-__all__ = ["Viewer", "Motion", "check_port_free"]
+__all__ = ["Viewer", "Motion", "RecordedMotion", "check_port_free"]

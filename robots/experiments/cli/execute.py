@@ -211,11 +211,15 @@ def _execute_fixed(args, drv, task, q, cfg, target, failed) -> int:
     from ...exceptions import RobotError
 
     floating = {"--stance": args.stance, "--end-support": args.end_support,
-                "--export": args.export, "--gif": args.gif, "--filmstrip": args.filmstrip}  # fmt: skip
+                "--export": args.export}  # fmt: skip
     given = [k for k, v in floating.items() if v is not None]
     if given:
-        raise UsageError(f"{', '.join(given)}: a floating base's (feet, support phase, the "
-                         f"floating-base renderer); robot {drv.name!r} is fixed-base")  # fmt: skip
+        raise UsageError(f"{', '.join(given)}: a floating base's (feet, support phase, its "
+                         f"servo trajectory); robot {drv.name!r} is fixed-base")  # fmt: skip
+    render = args.gif is not None or args.filmstrip is not None
+    if render and not hasattr(drv, "execute_motion"):
+        raise UsageError(f"--gif, --filmstrip: robot {drv.name!r}'s driver records no "
+                         "executed motion to render")  # fmt: skip
     if q is None:
         raise UsageError(f"{str(args.path)!r}: an exported trajectory is a floating base's")
     if args.no_compensation:
@@ -228,8 +232,11 @@ def _execute_fixed(args, drv, task, q, cfg, target, failed) -> int:
               f"{cfg.speed_fraction}, hold {cfg.hold_time} s)")  # fmt: skip
         aim = None if target is None else np.asarray(target, dtype=float)
         try:
-            rec = drv.execute(robot, ev, q, cfg, task=task, stance=None, end_support=None,
-                              target=aim)  # fmt: skip
+            if render:
+                rec, motion = drv.execute_motion(robot, ev, q, cfg, task=task, target=aim)
+            else:
+                rec = drv.execute(robot, ev, q, cfg, task=task, stance=None, end_support=None,
+                                  target=aim)  # fmt: skip
         except RobotError as e:
             raise UsageError(f"{str(args.path)!r}: {e}") from None
     finally:
@@ -247,6 +254,18 @@ def _execute_fixed(args, drv, task, q, cfg, target, failed) -> int:
     for k, v in (rec.get("exec_violation") or {}).items():
         print(f"  known constraint along the executed motion: {k} max {v['max']:.3g}, "
               f"mean {v['mean']:.3g}")  # fmt: skip
+    if render:
+        from ...render import render_motion, renderer_for
+
+        r = renderer_for(drv, robot)
+        try:
+            render_motion(robot, motion["qpos"], motion["dt"], filmstrip_png=args.filmstrip,
+                          gif=args.gif, renderer=r)  # fmt: skip
+        finally:
+            r.close()
+        for p in (args.filmstrip, args.gif):
+            if p is not None:
+                print(f"-> {p}")
     return 0 if rec["executable"] and failed is None else 1
 
 
