@@ -36,13 +36,13 @@ class ArmDriver:
         "where the goal configuration puts it."
     )
 
-    camera: tuple = ((0.4, 0.0, 0.2), 2.0, 90.0, -22.0)
+    camera: tuple = ((0.2, 0.0, 0.25), 2.1, 90.0, -22.0)
     """How a picture of it is framed (the viewer's initial camera, ``mrrt execute --gif``):
     (look-at point (3,) [m], distance [m], azimuth [deg], elevation [deg]) as MuJoCo's free
     camera takes them: the table and the obstacle seen from the front (-y)."""
-    viewer_chart: tuple = ((1.35, 0.0, 0.35), 0.5)
+    viewer_chart: tuple = ((-0.7, 0.0, 0.45), 0.5)
     """Where the viewer draws the manifold's chart: (centre (3,) [m], the demonstrations'
-    largest extent [m]), beside the table in the x-z plane facing the camera."""
+    largest extent [m]), left of the table in the x-z plane facing the camera."""
 
     def load(self):
         from .robot import load

@@ -219,8 +219,8 @@ class RecordedMotion(Motion):
             if seg is not None:
                 lines.append(f"First failing segment: **{seg}** of {n}")
         err = r.get("task_error_mm")
-        lines.append(f"Task-space error ({self.task_frame}): "
-                     + ("n/a (no target)" if err is None else f"**{err:.1f} mm**"))  # fmt: skip
+        lines.append("Task-space error: " + ("n/a (no target)" if err is None else
+                     f"**{err:.1f} mm** ({self.task_frame})"))  # fmt: skip
         if r.get("tracking_error_rad") is not None:
             lines.append(f"Largest servo tracking error: {r['tracking_error_rad']:.4f} rad")
         for k, v in (r.get("exec_violation") or {}).items():

@@ -222,3 +222,96 @@ def test_help_and_parser_build_import_nothing_heavy():
                         "print('viser' in sys.modules)"], capture_output=True, text=True,
                        env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=120)  # fmt: skip
     assert r.stdout.strip() == "False", r.stderr
+
+
+# ---------------------------------------------------------------- a fixed-base robot (carry)
+
+ARM_LSML = LSMLConfig(n_iter=5, n_restarts=1, n_centres=10)  # a real, quickly trained manifold
+
+
+def _tool_body(v) -> int:
+    m = v.robot.model
+    return int(m.site_bodyid[m.site("tool").id])
+
+
+@pytest.fixture(scope="module")
+def arm_viewer(cache):
+    """The carry task's viewer; its releases plan with few iterations (the cheap tests)."""
+    v = Viewer("carry", ViewerConfig(port=0, cache_dir=str(cache), lsml=ARM_LSML,
+                                     settings=PlannerSettings(max_iterations=5)))  # fmt: skip
+    yield v
+    v.stop()
+
+
+def test_a_fixed_base_task_shows_its_robot_and_plays_its_first_demonstration(arm_viewer):
+    """`carry` loads the task's robot (not the default one) with the table and the obstacle,
+    executes its first demonstration through the driver, and the target sits at the tool site
+    of the task's goal in the world frame; a later time poses the tool elsewhere."""
+    v = arm_viewer
+    m = v.robot.model
+    assert v.driver.name == "arm" and v.driver.fixed_base and v.geoms.robot is v.robot
+    names = {m.geom(int(h.name.rsplit("geom", 1)[1])).name for h in v.geoms.geoms}
+    assert {"table", "obstacle", "tool", "link0"} <= names
+    assert v.motion.label == "carry: the original demonstration, executed"
+    assert v.motion.valid, v.motion.verdict()
+    np.testing.assert_allclose(v.motion.path, v.chart_trajectories[0])
+    assert "Task-space error" in v._verdict.content and "tilt_deg" in v._verdict.content
+    goal = v.driver.task_point(v.robot, v.setup.goal, None)
+    np.testing.assert_allclose(v.target.position, goal, atol=1e-6)
+    tool = _tool_body(v)
+    v.set_time(0.0)
+    a = np.array(v.geoms.bodies[tool].position)
+    v.set_time(0.6 * v.motion.duration)
+    b = np.array(v.geoms.bodies[tool].position)
+    assert np.linalg.norm(a - b) > 0.02, "the tool did not move along the demonstration"
+
+
+def test_a_fixed_base_release_reports_unreachable_and_no_path(arm_viewer):
+    """A target the tool cannot reach is "unreachable" (the driver's IK), one it can reach is
+    planned by the CLI's trial (5 iterations: no path here), the motion kept either way."""
+    v = arm_viewer
+    shown = v.motion
+    out = v.release_target([2.0, 0.0, 0.5])
+    assert out.status == "unreachable" and "tool IK" in out.message and out.record is None
+    goal = np.asarray(v.driver.task_point(v.robot, v.setup.goal, None))
+    out = v.release_target(goal + [0.0, 0.01, 0.0])
+    assert out.goal is not None and out.goal.shape == (7,)
+    assert out.record["robot"] == "arm" and out.record["iterations"] <= 5
+    assert out.status == "no path" and v.motion is shown
+    assert v._verdict.content.startswith("**no path**")
+
+
+@pytest.mark.slow
+@needs_browser
+def test_the_page_draws_a_fixed_base_robot_and_plans_on_release(cache):
+    """Chromium draws the carry task (not blank), the timeline moves the robot, and a release
+    near the goal plans, executes through the driver and shows the new motion. Set
+    MRRT_VIEWER_ARM_SCREENSHOT to keep the screenshot (docs/viewer_arm.png)."""
+    cfg = ViewerConfig(port=0, cache_dir=str(cache), lsml=ARM_LSML,
+                       settings=PlannerSettings(max_iterations=400))  # fmt: skip
+    with Viewer("carry", cfg) as v, HeadlessBrowser(1280, 800) as b:
+        b.open(v.url)
+        b.dismiss_notifications()
+        v.set_time(0.0)
+        a = b.settled_screenshot()
+        scene = _scene(a)
+        non_white = (scene.min(-1) < 235).mean()
+        assert non_white > 0.02 and scene.std() > 10, f"blank page: {non_white:.3%} drawn"
+        v.set_time(0.6 * v.motion.duration)
+        c = b.settled_screenshot()
+        moved = (np.abs(_scene(c) - scene).max(-1) > 30).sum()
+        assert moved > 300, f"only {moved} pixels changed between two times"
+        goal = np.asarray(v.driver.task_point(v.robot, v.setup.goal, None))
+        out = v.release_target(goal + [0.0, 0.01, 0.0])
+        assert out.status == "executed", out.message
+        assert v.motion.result is out.execution and v.motion.label.startswith("mRRT")
+        assert out.record["tree_size"] > 1 and out.record["robot"] == "arm"
+        v.set_time(0.5 * v.motion.duration)
+        b.dismiss_notifications()
+        final = b.settled_screenshot()
+        assert (np.abs(_scene(final) - _scene(c)).max(-1) > 30).sum() > 200
+        if os.environ.get("MRRT_VIEWER_ARM_SCREENSHOT"):
+            import imageio.v3 as iio
+
+            iio.imwrite(os.environ["MRRT_VIEWER_ARM_SCREENSHOT"], final)
+
