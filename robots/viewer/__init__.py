@@ -4,7 +4,8 @@ chart, and a draggable target that plans and executes a new motion on release.
 
 Names are imported on first use, so ``mrrt view --help`` loads neither torch, MuJoCo nor viser;
 starting a :class:`Viewer` needs viser. Nothing here names a particular robot: it works on any
-:class:`robots.sim.Robot` whose spec has two feet.
+registered robot (:mod:`robots.registry`): a floating base with two feet (a
+:class:`robots.sim.Robot`) through ``robots.sim``, a fixed-base robot through its driver.
 """
 
 from torchmanifold._lazy import lazy_namespace
@@ -12,6 +13,7 @@ from torchmanifold._lazy import lazy_namespace
 _NAMES = {
     "Viewer": "viewer",
     "Motion": "viewer",
+    "RecordedMotion": "viewer",
     "check_port_free": "viewer",
     "ViewerConfig": "config",
     "ReleaseOutcome": "config",

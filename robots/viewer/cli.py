@@ -1,8 +1,9 @@
-"""Serve the viewer on a local page: the task's robot in 3-D, an executed motion played from the
-physics (play/pause, timeline, speed) with its verdict, first failing segment and foot error,
-the planning tree and path in the manifold's chart coordinates, and a target to drag: releasing
-it solves the goal, plans, executes and shows the motion. Files from `mrrt plan -o`, `mrrt
-execute --export` and result sets open by path (--open, or the page's "Open a file").
+"""Serve the viewer on a local page: the task's robot (any registered robot) in 3-D, an
+executed motion played from the physics (play/pause, timeline, speed) with its verdict, first
+failing segment and task-space error (a foot's, a tool's), the planning tree and path in the
+manifold's chart coordinates, and a target to drag: releasing it solves the goal, plans,
+executes and shows the motion. Files from `mrrt plan -o`, `mrrt execute --export` and result
+sets open by path (--open, or the page's "Open a file").
 
 The URL is printed once the page answers; Ctrl-C stops the server (nothing is left running).
 Needs the [viewer] extra (viser)."""
@@ -71,9 +72,11 @@ def main(args: argparse.Namespace) -> int:
               file=sys.stderr)  # fmt: skip
         return 2
     try:
+        from ..experiments.trial import task_driver
         from .viewer import Viewer
 
-        viewer = Viewer(None, _config(args))
+        robot = task_driver(args.task).load()  # the page shows the task's robot from the start
+        viewer = Viewer(None, _config(args), robot=robot)
     except RobotError as e:
         print(f"mrrt view: error: {cc.error_text(e)}", file=sys.stderr)
         return 2

@@ -284,6 +284,14 @@ class Viewer:
     (:func:`robots.experiments.run_trial`), executes the path (:func:`robots.execute`) and
     shows it; "unreachable" and "unstable" goals are shown as such.
 
+    The robot is the task's (:mod:`robots.registry`). A fixed-base robot (its driver's
+    ``fixed_base``) is shown through its driver: the target is its task frame in the world
+    frame (the driver's ``task_frame``), a release solves the goal configuration by the
+    driver's ``solve_target`` from the demonstrations (as ``mrrt plan --target``), and every
+    motion is the driver's ``execute_motion``, its verdict with the task-space error and the
+    task's known constraint along it; the driver's ``camera`` and ``viewer_chart`` frame the
+    page. Loading a task of another robot switches the page to that robot.
+
     Every action of the page is a method here (:meth:`open_path`, :meth:`set_time`,
     :meth:`release_target`, :meth:`play`, :meth:`pause`), so tests and notebooks can drive it.
     Work runs on one worker thread; :meth:`stop` ends it, the playback thread and the server.
@@ -292,7 +300,8 @@ class Viewer:
         task: a shipped task's name ("step"), a demonstration file or a ``Task``; None: none
             yet (:meth:`load` one).
         config: the settings (default ``ViewerConfig()``).
-        robot: the task's robot (default ``robots.load()``).
+        robot: the task's robot, loaded (default: its driver loads it; without a task, the
+            registry's default robot).
         wait: load the task in this thread before returning (its manifold trained or read
             from the cache); False: on the worker thread, while the page already answers.
 

@@ -281,6 +281,19 @@ def test_a_fixed_base_release_reports_unreachable_and_no_path(arm_viewer):
     assert v._verdict.content.startswith("**no path**")
 
 
+def test_loading_another_robots_task_switches_the_page_to_that_robot(arm_viewer, cache):
+    """A viewer started on the default robot shows a fixed-base task's robot once it loads
+    it: its geoms, its evaluator, its camera, its first demonstration."""
+    with Viewer(None, ViewerConfig(port=0, cache_dir=str(cache), lsml=ARM_LSML)) as v:
+        assert v.driver.name != "arm" and not v.fixed_base
+        v.load("carry")  # the manifold arm_viewer trained, from the cache
+        assert v.driver.name == "arm" and v.geoms.robot is v.robot is not arm_viewer.robot
+        assert len(v.geoms.bodies) == v.robot.model.nbody
+        assert type(v._evaluator) is type(arm_viewer._evaluator)
+        assert v.server.initial_camera.look_at == pytest.approx(v.driver.camera[0])
+        assert v.motion.label == arm_viewer.motion.label and v.motion.valid
+
+
 @pytest.mark.slow
 @needs_browser
 def test_the_page_draws_a_fixed_base_robot_and_plans_on_release(cache):
