@@ -281,6 +281,24 @@ def test_a_fixed_base_release_reports_unreachable_and_no_path(arm_viewer):
     assert v._verdict.content.startswith("**no path**")
 
 
+def test_a_fixed_base_path_file_opens_and_executes_through_the_driver(arm_viewer, tmp_path):
+    """A path file of the task's robot opens: executed by its driver toward the file's target
+    (world frame), the target moved there."""
+    from robots.path_file import PlannedPath, write_path
+
+    v = arm_viewer
+    q = np.asarray(v.chart_trajectories[0])[::20]
+    target = tuple(float(c) for c in v.driver.task_point(v.robot, q[-1], None))
+    f = write_path(tmp_path / "demo.json", PlannedPath(
+        v.driver.planning_joints, q, task="carry", target=target))  # fmt: skip
+    m = v.open_path(f)
+    assert m.label == "plan demo.json" and len(m.path) == len(q) and m.duration > 0
+    assert m.valid, m.verdict()
+    assert m.result["task_error_mm"] < 5.0  # the servos end near the target
+    np.testing.assert_allclose(v.target.position, target, atol=1e-6)
+    assert "Task-space error" in v._verdict.content
+
+
 def test_loading_another_robots_task_switches_the_page_to_that_robot(arm_viewer, cache):
     """A viewer started on the default robot shows a fixed-base task's robot once it loads
     it: its geoms, its evaluator, its camera, its first demonstration."""
