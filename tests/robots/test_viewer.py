@@ -309,7 +309,7 @@ def test_loading_another_robots_task_switches_the_page_to_that_robot(arm_viewer,
         assert len(v.geoms.bodies) == v.robot.model.nbody
         assert type(v._evaluator) is type(arm_viewer._evaluator)
         assert v.server.initial_camera.look_at == pytest.approx(v.driver.camera[0])
-        assert v.motion.label == arm_viewer.motion.label and v.motion.valid
+        assert v.motion.label == "carry: the original demonstration, executed" and v.motion.valid
 
 
 @pytest.mark.slow
