@@ -14,6 +14,7 @@ from .execution import (
     load_trajectory,
     relative_swing,
     save_trajectory,
+    swing_position,
     time_path,
 )
 from .ik import LegIK
@@ -33,6 +34,7 @@ __all__ = [
     "save_trajectory",
     "load_trajectory",
     "relative_swing",
+    "swing_position",
     "Robot",
     "RobotSpec",
     "FootSpec",
