@@ -9,7 +9,8 @@ from torchmanifold._lazy import lazy_namespace
 _NAMES = {
     "ExperimentConfig": "config",
     "PAPER_TABLE1": "config",
-    "PLANNERS": "backends",
+    "PLANNERS": "planner_registry",
+    "DEFAULT_PLANNERS": "planner_choice",
     "PlannerSettings": "trial",
     "TaskSetup": "trial",
     "TrialWorker": "trial",

@@ -1,101 +1,10 @@
-"""The planner registry of the experiments: a name -> a backend that runs one planning trial.
+"""Deprecated name of :mod:`robots.experiments.planner_registry` (the planner registry), kept so
+that code importing ``robots.experiments.backends`` still works; "backend" now names only the
+runner's execution backend (``--runner local|ray``) and mRRT's compute path."""
 
-A backend takes the trial's problem, evaluator, the task's setup
-(:class:`~robots.experiments.trial.TaskSetup`), the planner settings
-(:class:`~robots.experiments.trial.PlannerSettings`), the seed and a model cache
-{checkpoint: model}, and returns the planner's :class:`~planners.PlanResult`.
-:func:`get` refuses an unknown name (a typo never silently runs another planner). The
-registry is read-only: trials run in worker processes (or Ray actors) that import this module
-afresh, so a planner added at run time in the parent would silently be missing there; a new
-planner is a function here and an entry in :data:`PLANNERS`.
-"""
+from .planner_registry import PLANNERS, PlannerFunction, get  # noqa: F401
 
-from __future__ import annotations
+Backend = PlannerFunction
+"""Deprecated name of :data:`robots.experiments.planner_registry.PlannerFunction`."""
 
-from collections.abc import Callable
-from types import MappingProxyType
-
-import torchmanifold
-from planners import (
-    RRT,
-    ManifoldRRT,
-    ManifoldRRTConfig,
-    ManifoldRRTConnect,
-    RRTConfig,
-    RRTConnect,
-)
-
-from ..exceptions import RobotError
-
-Backend = Callable  # (problem, evaluator, setup, settings, seed, models: dict) -> PlanResult
-
-
-def get(name: str) -> Backend:
-    """The backend registered as ``name``.
-
-    Raises:
-        RobotError: no planner of that name.
-    """
-    try:
-        return PLANNERS[name]
-    except KeyError:
-        raise RobotError(f"unknown planner {name!r}; choose among {sorted(PLANNERS)}") from None
-
-
-def _crrt_config(setup, settings, seed: int) -> RRTConfig:
-    return RRTConfig(
-        step_size=settings.step_scale * setup.step_size,
-        goal_bias=settings.goal_bias,
-        max_iterations=settings.max_iterations,
-        norm=settings.crrt_norm,
-        seed=seed,
-        max_time_s=settings.max_time_s,
-    )
-
-
-def crrt(problem, evaluator, setup, settings, seed: int, models: dict):
-    """RRT in configuration space with the settings' norm (``settings.crrt_norm``)."""
-    return RRT(problem, evaluator, _crrt_config(setup, settings, seed)).solve()
-
-
-def crrt_connect(problem, evaluator, setup, settings, seed: int, models: dict):
-    """RRT-Connect in cRRT's space (the settings of :func:`crrt`; goal bias unused)."""
-    return RRTConnect(problem, evaluator, _crrt_config(setup, settings, seed)).solve()
-
-
-def _mrrt_parts(setup, settings, seed: int, models: dict):
-    """The task's model (each checkpoint is loaded once into ``models``) and mRRT's config."""
-    if setup.checkpoint not in models:
-        models[setup.checkpoint] = torchmanifold.load(setup.checkpoint)
-    mc = ManifoldRRTConfig(
-        step_size=settings.step_scale * setup.step_size,
-        goal_bias=settings.goal_bias,
-        max_iterations=settings.max_iterations,
-        seed=seed,
-        max_time_s=settings.max_time_s,
-        manifold_tolerance=settings.manifold_tolerance,
-        backend=settings.backend,
-        sampling=settings.sampling,
-    )
-    return models[setup.checkpoint], mc
-
-
-def mrrt(problem, evaluator, setup, settings, seed: int, models: dict):
-    """mRRT on the task's learned manifold (each checkpoint is loaded once into ``models``)."""
-    model, mc = _mrrt_parts(setup, settings, seed, models)
-    return ManifoldRRT(problem, evaluator, model, mc).solve()
-
-
-def mrrt_connect(problem, evaluator, setup, settings, seed: int, models: dict):
-    """RRT-Connect on the task's learned manifold (the settings of :func:`mrrt`; goal bias
-    unused)."""
-    model, mc = _mrrt_parts(setup, settings, seed, models)
-    return ManifoldRRTConnect(problem, evaluator, model, mc).solve()
-
-
-PLANNERS = MappingProxyType(
-    {"cRRT": crrt, "mRRT": mrrt, "cRRT-Connect": crrt_connect, "mRRT-Connect": mrrt_connect}
-)
-"""The planners of the experiments, by name (read-only)."""
-
-__all__ = ["PLANNERS", "Backend", "get"]
+__all__ = ["PLANNERS", "PlannerFunction", "get"]

@@ -20,8 +20,8 @@ PLANNER_NAMES = MappingProxyType(
         "mrrt-connect": "mRRT-Connect",
     }
 )
-"""The command line's spellings of the registered planners (``backends.PLANNERS``; a test keeps
-the two in sync, so that the parser needs no planner import)."""
+"""The command line's spellings of the registered planners (``planner_registry.PLANNERS``; a
+test keeps the two in sync, so that the parser needs no planner import)."""
 
 
 def planner_name(text: str) -> str:
@@ -32,6 +32,32 @@ def planner_name(text: str) -> str:
             f"unknown planner {text!r}; choose among {', '.join(PLANNER_NAMES)}"
         )
     return name
+
+
+def cli_spelling(name: str) -> str:
+    """A registered planner's command-line spelling ("cRRT" -> "crrt")."""
+    return next((k for k, v in PLANNER_NAMES.items() if v == name), name)
+
+
+def add_planner_arguments(p: argparse.ArgumentParser) -> None:
+    """Add ``--planners NAME...`` and ``--baseline NAME`` (Table 1, goals and sweep)."""
+    from .planner_choice import DEFAULT_PLANNERS
+
+    default = " ".join(cli_spelling(n) for n in DEFAULT_PLANNERS)
+    p.add_argument(
+        "--planners",
+        nargs="+",
+        type=planner_name,
+        metavar="NAME",
+        help=f"planners to compare, in column order ({', '.join(PLANNER_NAMES)}; any case; "
+        f"default {default})",
+    )
+    p.add_argument(
+        "--baseline",
+        type=planner_name,
+        metavar="NAME",
+        help="the planner the ratios are taken against, one of --planners (default: the first)",
+    )
 
 
 def positive_int(text: str) -> int:

@@ -12,6 +12,7 @@ from torchmanifold import LSMLConfig
 
 from ..exceptions import RobotError
 from ..sim import ExecutionConfig, RolloutConfig
+from .planner_choice import DEFAULT_PLANNERS, check_planners
 from .trial import PlannerSettings
 
 PAPER_TABLE1 = {  # seed Table 1: averages over 10 trials
@@ -55,9 +56,11 @@ class ExperimentConfig:
             geodesic step of dx (the paper's L1 metric is norm=1).
         manifold_tolerance: mRRT's start and goal must lie within this distance of the learned
             manifold (``ManifoldRRTConfig.manifold_tolerance``) [rad].
-        planners: planners to run, names in the registry ``robots.experiments.backends``
-            (the report has one column per planner in this order, and compares each with
-            the first, its ratios' baseline; the paper's values only for cRRT and mRRT).
+        planners: planners to run, names in the registry
+            ``robots.experiments.planner_registry`` (the report has one column per planner in
+            this order; the paper's values only for cRRT and mRRT).
+        baseline: the planner every other is compared with (the report's ratios); one of
+            ``planners``; None: the first planner.
         workers: parallel worker processes running trials (the default runner's).
         render: render one mRRT execution per task as a filmstrip and a GIF.
         out: results folder (written as one set, see :class:`robots.runner.ResultSet`).
@@ -81,7 +84,8 @@ class ExperimentConfig:
     bound_floor: float = 0.1
     crrt_norm: int = PlannerSettings.crrt_norm
     manifold_tolerance: float = PlannerSettings.manifold_tolerance
-    planners: tuple[str, ...] = ("cRRT", "mRRT")
+    planners: tuple[str, ...] = DEFAULT_PLANNERS
+    baseline: str | None = None
     workers: int = 2
     render: bool = True
     out: Path = Path("results/table1")
@@ -120,7 +124,9 @@ class ExperimentConfig:
                 )
             names[task.name] = t
         object.__setattr__(self, "tasks", tasks)
-        object.__setattr__(self, "planners", tuple(self.planners))
+        planners, baseline = check_planners(self.planners, self.baseline)
+        object.__setattr__(self, "planners", planners)
+        object.__setattr__(self, "baseline", baseline)
         object.__setattr__(self, "out", Path(self.out))
         if self.cache_dir is not None:
             object.__setattr__(self, "cache_dir", Path(self.cache_dir))
@@ -138,14 +144,6 @@ class ExperimentConfig:
             if not v > 0:
                 raise RobotError(f"{name} must be > 0; got {v!r}")
         self.settings  # noqa: B018  (goal_bias, tolerance_steps, ...: checked there)
-        from .backends import get
-
-        if not self.planners:
-            raise RobotError("planners must name at least one planner")
-        for p in self.planners:
-            get(p)  # an unknown name is an error here, before any work
-            if self.planners.count(p) > 1:
-                raise RobotError(f"planner {p!r} is given twice")
         from ..runner import check_job_count
 
         check_job_count(

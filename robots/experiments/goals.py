@@ -64,6 +64,7 @@ from .goals_cli import (  # noqa: F401  (add_arguments, holdout_arg: the CLI's, 
     family_split,
     holdout_arg,
 )
+from .planner_choice import DEFAULT_PLANNERS, check_planners
 from .trial import (
     PlannerSettings,
     TaskSetup,
@@ -73,7 +74,6 @@ from .trial import (
     task_driver,
 )
 
-PLANNERS = ("cRRT", "mRRT")
 KINDS = ("interpolation", "extrapolation", "lateral")
 
 COLUMNS = (
@@ -98,7 +98,9 @@ class GoalsConfig:
         leave_one_out: each held-out value gets its own manifold, trained on every other
             family member (default); False: a task's held-out values are held out together.
         settings: planner settings, the same for every task and target.
-        planners: planner names in the registry.
+        planners: planner names in the registry, in the tables' and plot's order.
+        baseline: the planner the others' sample counts are compared with (one of
+            ``planners``; None: the first).
         execution: the continuous execution's timing settings (fields of
             :class:`~robots.sim.ExecutionConfig` as a dict; ``{}``: defaults).
         solver: the goal solver's settings; default ``TaskGoalConfig.for_mrrt`` of
@@ -115,7 +117,8 @@ class GoalsConfig:
     holdout: Mapping[str, tuple[float, ...]] = field(default_factory=lambda: dict(HOLDOUT))
     leave_one_out: bool = True
     settings: PlannerSettings = field(default_factory=PlannerSettings)
-    planners: tuple[str, ...] = PLANNERS
+    planners: tuple[str, ...] = DEFAULT_PLANNERS
+    baseline: str | None = None
     execution: Mapping[str, Any] = field(default_factory=dict)
     solver: TaskGoalConfig | None = None
     bound_margin: float = 0.5
@@ -142,10 +145,10 @@ class GoalsConfig:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise RobotError(f"seed must be an integer >= 0; got {self.seed!r}")
         from ..runner import check_job_count
-        from .backends import get
 
-        for p in self.planners:
-            get(p)
+        planners, baseline = check_planners(self.planners, self.baseline)
+        object.__setattr__(self, "planners", planners)
+        object.__setattr__(self, "baseline", baseline)
         n_targets = sum(len(self.held_out(t)) for t in self.tasks)
         check_job_count(
             n_targets * len(self.planners) * self.trials,
@@ -424,20 +427,37 @@ def _num(v, nd=1) -> str:
     return "–" if v is None else f"{v:.{nd}f}"
 
 
+def _mean_samples(rows, task: str, kind: str, planner: str) -> float | None:
+    """The mean sample count of a planner's trials that ran (a goal, no failure), or None."""
+    ran = [
+        r["n_samples"]
+        for r in rows
+        if (r["task"], r["kind"], r["planner"]) == (task, kind, planner)
+        and r["goal_status"] == "ok"
+        and not str(r["exec_reason"] or "").startswith("trial failed")
+    ]
+    return float(np.mean(ran)) if ran else None
+
+
 def report_markdown(cfg: GoalsConfig, plan, summary, rows, times: Mapping[str, float]) -> str:
-    """The report: design, per-target goal status, and per kind and planner the rates."""
+    """The report: design, per-target goal status, and per kind and planner the rates (and
+    the mean samples against the baseline planner's)."""
+    from .planner_choice import check_records_planners
+
+    check_records_planners(rows, cfg.planners, "the goals report")
     lines = [
         "# Generalisation to held-out goals (`mrrt goals`)",
         "",
-        f"Tasks {', '.join(cfg.tasks)}; {cfg.trials} trials per target and planner "
+        f"Tasks {', '.join(cfg.tasks)}; planners {', '.join(cfg.planners)} (baseline "
+        f"{cfg.baseline}); {cfg.trials} trials per target and planner "
         f"(seeds {cfg.seed}..{cfg.seed + cfg.trials - 1}); planner settings "
         f"`{json.dumps(cfg.settings.to_json())}`; execution `{json.dumps(dict(cfg.execution))}` "
         "(empty: ExecutionConfig defaults).",
         "",
         "Each task's manifold is trained on its demonstration family minus the held-out values; "
         "a held-out demonstration's final swing-sole position (stance frame, kinematics) is the "
-        "target; the goal configuration is solved on the learned manifold and given to both "
-        "planners; every found path is executed as one continuous motion and the physical "
+        "target; the goal configuration is solved on the learned manifold and given to every "
+        "planner; every found path is executed as one continuous motion and the physical "
         "foot error at its end is measured. `executable` = the continuous execution passed "
         "start to goal (with the task's end support); the error medians are over the "
         "executable trials.",
@@ -475,11 +495,13 @@ def report_markdown(cfg: GoalsConfig, plan, summary, rows, times: Mapping[str, f
         "",
         "## Per task and kind",
         "",
-        "| task | kind | planner | success | executable | median error [mm] |",
-        "|---|---|---|---|---|---|",
+        f"| task | kind | planner | success | executable | median error [mm] "
+        f"| mean samples | samples / {cfg.baseline}'s |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for task in cfg.tasks:
         for kind in KINDS:
+            base = _mean_samples(rows, task, kind, cfg.baseline)
             for planner in cfg.planners:
                 rs = [
                     r for r in rows if (r["task"], r["kind"], r["planner"]) == (task, kind, planner)
@@ -488,10 +510,13 @@ def report_markdown(cfg: GoalsConfig, plan, summary, rows, times: Mapping[str, f
                     continue
                 ok = [r["task_error_mm"] for r in rs if r["executable"]]
                 ok = [e for e in ok if e is not None]
+                mean = _mean_samples(rows, task, kind, planner)
+                ratio = None if mean is None or not base else mean / base
                 lines.append(
                     f"| {task} | {kind} | {planner} | {sum(bool(r['success']) for r in rs)}/"
                     f"{len(rs)} | {sum(bool(r['executable']) for r in rs)}/{len(rs)} | "
-                    f"{_num(float(np.median(ok)) if ok else None)} |"
+                    f"{_num(float(np.median(ok)) if ok else None)} | {_num(mean)} | "
+                    f"{_num(ratio, 2)} |"
                 )
     lines += [
         "",
@@ -526,7 +551,7 @@ def plot(summary: Sequence[Mapping], cfg: GoalsConfig, path, rows: Sequence[Mapp
                 [np.nan if s["median_error_mm"] is None else s["median_error_mm"] for s in ss],
             )
             interp = np.array([s["kind"] == "interpolation" for s in ss], bool)
-            jitter = 0.15 * (k - 0.5)  # planners side by side
+            jitter = 0.15 * (k - (len(cfg.planners) - 1) / 2)  # planners side by side
             for ax, y in zip(row, ys, strict=True):
                 y = np.asarray(y, float)
                 ax.plot(x + jitter, y, "-", color=c, label=planner)
@@ -635,6 +660,7 @@ def run(cfg: GoalsConfig, out, runner) -> dict:
         {
             "config": {
                 "tasks": list(cfg.tasks), "trials": cfg.trials, "seed": cfg.seed,
+                "planners": list(cfg.planners), "baseline": cfg.baseline,
                 "holdout": {t: list(cfg.held_out(t)) for t in cfg.tasks},
                 "leave_one_out": cfg.leave_one_out,
                 "settings": cfg.settings.to_json(), "execution": dict(cfg.execution),
@@ -673,9 +699,9 @@ def config_from_args(args: argparse.Namespace) -> GoalsConfig:
     settings = PlannerSettings()
     if args.quick:
         kw.update(trials=2, holdout=dict(QUICK_HOLDOUT), lateral=QUICK_LATERAL)
+        settings = replace(settings, max_iterations=1000)
     if args.no_lateral:
         kw["lateral"] = ()
-        settings = replace(settings, max_iterations=1000)
     if args.max_iterations is not None:
         settings = replace(settings, max_iterations=args.max_iterations)
     if args.trials is not None:
@@ -686,14 +712,18 @@ def config_from_args(args: argparse.Namespace) -> GoalsConfig:
         kw["leave_one_out"] = False
     if args.holdout:
         kw["holdout"] = {**kw.get("holdout", HOLDOUT), **dict(args.holdout)}
+    if args.planners:
+        kw["planners"] = tuple(args.planners)
+    if args.baseline is not None:
+        kw["baseline"] = args.baseline
     return GoalsConfig(settings=settings, **kw)
 
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="mrrt goals",
-        description="Plan cRRT and mRRT to held-out task-space targets of each task's "
-        "demonstration family; execute and measure the physical foot error.",
+        description="Plan the planners (default cRRT and mRRT) to held-out task-space targets "
+        "of each task's demonstration family; execute and measure the physical foot error.",
     )
     add_arguments(p)
     return p

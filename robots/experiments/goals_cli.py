@@ -131,6 +131,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="hold a task's values out of one training set (default: leave one out)",
     )
+    cli_common.add_planner_arguments(p)
     p.add_argument(
         "--seed", type=cli_common.seed, default=0, help="trial i uses planner seed SEED + i"
     )

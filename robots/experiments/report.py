@@ -12,9 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .config import METRIC_LABELS, PAPER_TABLE1, ExperimentConfig
-
-PLANNERS = ("cRRT", "mRRT")
-"""The default planners of the report, in column order; the first is the ratios' baseline."""
+from .planner_choice import DEFAULT_PLANNERS, check_records_planners
 
 PAPER_COLUMN = {"cRRT": 0, "mRRT": 1}
 """Each planner the paper has -> its column in :data:`robots.experiments.config.PAPER_TABLE1`
@@ -122,7 +120,7 @@ TIME_ROW = "Planning time [s]"
 def table_markdown(
     records: list[dict],
     tasks: tuple[str, ...],
-    planners: tuple[str, ...] = PLANNERS,
+    planners: tuple[str, ...] = DEFAULT_PLANNERS,
     setups: dict | None = None,
 ) -> str:
     """The layout of seed Table 1, one column per task and planner (in ``planners``' order):
@@ -135,7 +133,11 @@ def table_markdown(
     passed [mm] (rows the paper does not have; shown when the records carry an execution); the
     known-constraint violation rows (:func:`violation_rows`; ``setups``: the results' setups as
     JSON, for the demonstrations' own); and the mean planning time.
+
+    Raises:
+        RobotError: a record of a planner not in ``planners`` (it would vanish from the table).
     """
+    check_records_planners(records, planners, "the table")
     head = "| Task | " + " | ".join(f"{t} {p}" for t in tasks for p in planners) + " |"
     lines = [head, "|---|" + "---|" * (len(planners) * len(tasks))]
     for metric, label in METRIC_LABELS.items():
@@ -196,7 +198,10 @@ def relative_changes(
 
 
 def bar_chart(
-    records: list[dict], tasks: tuple[str, ...], path: Path, planners: tuple[str, ...] = PLANNERS
+    records: list[dict],
+    tasks: tuple[str, ...],
+    path: Path,
+    planners: tuple[str, ...] = DEFAULT_PLANNERS,
 ) -> None:
     """Grouped bars (mean, std error bars) per metric and planner, the paper's values as black
     ticks where it has them."""
@@ -307,7 +312,7 @@ def write_set(results: dict, cfg: ExperimentConfig, rs, t0: float | None = None)
     planners = cfg.planners
     table = table_markdown(records, tasks, planners, results["setups"])
     rs.write_text("table1.md", table + "\n")
-    rel = {p: relative_changes(records, tasks, planners[0], p) for p in planners[1:]}
+    rel = {p: relative_changes(records, tasks, cfg.baseline, p) for p in planners if p != cfg.baseline}
     bar_chart(records, tasks, rs.path("bars.png"), planners)
     strips = (
         render_executions(records, tasks, cfg, results["setups"], rs.path) if cfg.render else {}
@@ -417,10 +422,10 @@ def numerics_line(results: dict) -> str:
 
 
 def _report_text(results, cfg, table, rel, strips) -> str:
-    """The report; ``rel`` holds :func:`relative_changes` of each planner after the first
-    (the baseline) against it."""
+    """The report; ``rel`` holds :func:`relative_changes` of each planner but the baseline
+    (``cfg.baseline``) against it."""
     records, planners = results["records"], cfg.planners
-    base = planners[0]
+    base = cfg.baseline
     from ..registry import registry
 
     reg = registry()

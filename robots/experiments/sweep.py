@@ -1,14 +1,15 @@
-"""`mrrt sweep`: cRRT and mRRT over a grid of named settings, with a summary and ratio plots.
+"""`mrrt sweep`: planners (default cRRT and mRRT) over a grid of named settings, with a summary
+and ratio plots.
 
 A sweep is a grid (the Cartesian product of one list of values per named setting) run for
 chosen tasks and planners, ``trials`` seeded trials per point. Trial ``i`` of every task, point
-and planner uses planner seed ``seed + i``, so that the two planners and the grid points are
+and planner uses planner seed ``seed + i``, so that the planners and the grid points are
 compared on the same seeds. The grid comes from a TOML (or YAML, where PyYAML is installed)
 file, from ``--grid NAME=V1,V2,...`` flags, or from both (a flag replaces the file's axis)::
 
     # robots/data/ablations/default.toml (shipped: `mrrt sweep default`)
     tasks = ["step", "kick"]        # shipped names or demonstration files
-    planners = ["cRRT", "mRRT"]
+    planners = ["cRRT", "mRRT"]     # the first is the ratios' baseline unless `baseline` names one
     trials = 10
     seed = 0
 
@@ -25,9 +26,11 @@ before any work.
 
 Outputs, written as one result set (:class:`robots.runner.ResultSet`) in ``--out``:
 ``records.jsonl`` (the runner's records), ``points.csv`` (a row per task x point x planner),
-``report.md`` (a table per task: a row per grid point with the mRRT/cRRT ratios) and
+``report.md`` (a table per task: a row per grid point and planner with the ratios of its means
+to the baseline planner's; ``--baseline``, default the first planner) and
 ``ratios_<setting>.png`` for each swept setting (the ratios against the setting's values, one
-line per task; the other settings are marginalised: the means pool every trial at that value).
+line per task and planner; the other settings are marginalised: the means pool every trial at
+that value).
 """
 
 from __future__ import annotations
@@ -47,14 +50,14 @@ from typing import Any
 
 from ..exceptions import RobotError
 from ..runner import check_job_count
+from .planner_choice import DEFAULT_PLANNERS
 
 SHIPPED_DIR = Path(__file__).resolve().parents[1] / "data" / "ablations"
 RATIO_METRICS = (
     ("n_samples", "samples"),
     ("n_invalid", "invalid samples"),
     ("wall_time_s", "wall time"),
-)  # (points.csv column stem, label) of the mRRT/cRRT ratios
-CONTROL, TREATMENT = "cRRT", "mRRT"
+)  # (points.csv column stem, label) of the ratios of each planner to the baseline
 MAX_GRID_POINTS = 10_000
 """The most points a grid may have; counted from the axes' lengths before any is listed."""
 MAX_GRID_FILE_BYTES = 1 << 20
@@ -289,17 +292,21 @@ class SweepSpec:
 
     Attributes:
         tasks: shipped task names or demonstration files.
-        planners: planner names (the registry of ``robots.experiments.backends``).
+        planners: planner names (the registry ``robots.experiments.planner_registry``), in the
+            report's order.
+        baseline: the planner the ratios are taken against (one of ``planners``); None: the
+            first planner.
         grid: the grid.
         trials: seeded trials per task, point and planner (>= 1).
         seed: trial ``i`` uses planner seed ``seed + i``.
     """
 
     tasks: tuple[str, ...] = ("step", "kick")
-    planners: tuple[str, ...] = (CONTROL, TREATMENT)
+    planners: tuple[str, ...] = DEFAULT_PLANNERS
     grid: Grid = field(default_factory=Grid)
     trials: int = 10
     seed: int = 0
+    baseline: str | None = None
 
     def __post_init__(self):
         for name in ("tasks", "planners"):
@@ -311,6 +318,11 @@ class SweepSpec:
             if len(set(v)) != len(v):
                 raise SweepError(f"{name} repeats a name: {list(v)}")
             object.__setattr__(self, name, tuple(v))
+        if self.baseline is None:
+            object.__setattr__(self, "baseline", self.planners[0])
+        elif self.baseline not in self.planners:
+            raise SweepError(f"baseline {self.baseline!r} is not among the planners "
+                             f"{list(self.planners)}")  # fmt: skip
         if not isinstance(self.grid, Grid):
             raise SweepError(f"grid must be a Grid; got {type(self.grid).__name__}")
         for name, lo in (("trials", 1), ("seed", 0)):
@@ -328,7 +340,7 @@ class SweepSpec:
             raise SweepError(str(e)) from None
 
 
-FILE_KEYS = ("tasks", "planners", "trials", "seed", "grid")
+FILE_KEYS = ("tasks", "planners", "baseline", "trials", "seed", "grid")
 
 
 def shipped_grids() -> list[str]:
@@ -555,34 +567,39 @@ def _ratio(a: float, b: float) -> float:
 
 
 def ratio_rows(spec: SweepSpec, rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Per task x point: the mRRT/cRRT ratios of the means of :data:`RATIO_METRICS`."""
-    if not {CONTROL, TREATMENT} <= set(spec.planners):
-        return []
+    """Per task x point x planner other than the baseline: the ratios of its means of
+    :data:`RATIO_METRICS` to the baseline's (``spec.baseline``), in ``spec.planners`` order.
+    Each row holds ``planner``, ``baseline``, ``success`` and ``success_baseline``, and per
+    metric ``<key>``, ``<key>_baseline`` and ``<key>_ratio``. Empty for one planner."""
     by = {(r["task"], r["point"], r["planner"]): r for r in rows}
+    base = spec.baseline
     out = []
     for r in rows:
-        if r["planner"] != CONTROL:
+        if r["planner"] != base:
             continue
-        m = by[r["task"], r["point"], TREATMENT]
-        row = {"task": r["task"], "point": r["point"]}
-        row.update({n: r[n] for n in spec.grid.names})
-        row.update(
-            {f"success_{CONTROL}": r["success_rate"], f"success_{TREATMENT}": m["success_rate"]}
-        )
-        for key, _ in RATIO_METRICS:
-            row[f"{key}_{CONTROL}"] = r[key]
-            row[f"{key}_{TREATMENT}"] = m[key]
-            row[f"{key}_ratio"] = _ratio(m[key], r[key])
-        out.append(row)
+        for p in spec.planners:
+            if p == base:
+                continue
+            m = by[r["task"], r["point"], p]
+            row = {"task": r["task"], "point": r["point"]}
+            row.update({n: r[n] for n in spec.grid.names})
+            row.update(planner=p, baseline=base, success=m["success_rate"],
+                       success_baseline=r["success_rate"])  # fmt: skip
+            for key, _ in RATIO_METRICS:
+                row[key] = m[key]
+                row[f"{key}_baseline"] = r[key]
+                row[f"{key}_ratio"] = _ratio(m[key], r[key])
+            out.append(row)
     return out
 
 
 def marginal_ratios(spec, task_names, records, info, axis: str) -> dict[str, dict]:
-    """For each task and each value of ``axis``: mRRT/cRRT ratios of the means over every
-    trial at that value (the other settings marginalised: their points pooled equally).
+    """For each task, each planner other than the baseline and each value of ``axis``: the
+    ratios of its means over every trial at that value to the baseline's (the other settings
+    marginalised: their points pooled equally).
 
     Returns:
-        ``{task: {metric: [ratio per value of axis]}}``.
+        ``{task: {planner: {metric: [ratio per value of axis]}}}``.
     """
     points = spec.grid.points()
     values = spec.grid.values(axis)
@@ -600,16 +617,20 @@ def marginal_ratios(spec, task_names, records, info, axis: str) -> dict[str, dic
                 "wall_time_s": trial_wall_time(rec, r.wall_time_s),
             }  # fmt: skip
         )
-    out = {}
+    out: dict[str, dict] = {}
     for task in task_names:
         out[task] = {}
-        for key, _ in RATIO_METRICS:
-            ratios = []
-            for v in values:
-                m = _mean([x[key] for x in acc.get((task, v, TREATMENT), [])])
-                c = _mean([x[key] for x in acc.get((task, v, CONTROL), [])])
-                ratios.append(_ratio(m, c))
-            out[task][key] = ratios
+        for p in spec.planners:
+            if p == spec.baseline:
+                continue
+            out[task][p] = {}
+            for key, _ in RATIO_METRICS:
+                ratios = []
+                for v in values:
+                    m = _mean([x[key] for x in acc.get((task, v, p), [])])
+                    c = _mean([x[key] for x in acc.get((task, v, spec.baseline), [])])
+                    ratios.append(_ratio(m, c))
+                out[task][p][key] = ratios
     return out
 
 
@@ -634,41 +655,48 @@ def points_csv(spec: SweepSpec, rows: Sequence[Mapping[str, Any]]) -> str:
 
 
 def report_markdown(spec, task_names, rows, ratios, summary, plots, wall_s: float) -> str:
-    """The sweep's report: what ran, then a table per task with a row per grid point."""
+    """The sweep's report: what ran, then a table per task with a row per grid point and
+    planner other than the baseline (its means, the baseline's and their ratios)."""
+    from .planner_choice import check_records_planners
+
+    check_records_planners(rows, spec.planners, "the sweep report")
+    base = spec.baseline
     lines = ["# Sweep", ""]
     grid = ", ".join(f"{n} ∈ {{{', '.join(map(format_value, v))}}}" for n, v in spec.grid.axes)
     lines += [
-        f"- Tasks: {', '.join(task_names)}; planners: {', '.join(spec.planners)}; "
-        f"{spec.trials} trials per point (seeds {spec.seed}..{spec.seed + spec.trials - 1}).",
+        f"- Tasks: {', '.join(task_names)}; planners: {', '.join(spec.planners)} (baseline "
+        f"{base}); {spec.trials} trials per point (seeds {spec.seed}.."
+        f"{spec.seed + spec.trials - 1}).",
         f"- Grid: {grid or 'none (the default settings)'}; {len(spec.grid.points())} points, "
         f"{summary.n_jobs} jobs ({summary.n_resumed} resumed, {summary.n_failed} failed).",
-        f"- Backend {summary.backend}, {summary.workers} workers; wall time {wall_s:.0f} s.",
+        f"- Runner {summary.backend}, {summary.workers} workers; wall time {wall_s:.0f} s.",
         "- Samples, invalid samples and wall time are means over every trial (a failed run "
-        "counts its whole budget); ratio = mRRT mean / cRRT mean; success = successes/trials.",
+        f"counts its whole budget); ratio = the planner's mean / {base}'s mean; success = "
+        "successes/trials.",
         "",
     ]
     names = list(spec.grid.names)
     if ratios:
         for task in task_names:
             lines += [f"## {task}", ""]
-            head = [*names, "success cRRT", "success mRRT"]
+            head = [*names, "planner", "success", f"success {base}"]
             for _, label in RATIO_METRICS:
-                head += [f"{label} cRRT", f"{label} mRRT", f"{label} ratio"]
-            lines.append("| " + " | ".join(head or ["point"]) + " |")
+                head += [label, f"{label} {base}", f"{label} ratio"]
+            lines.append("| " + " | ".join(head) + " |")
             lines.append("|" + "---|" * len(head))
             for r in ratios:
                 if r["task"] != task:
                     continue
                 cells = [format_value(r[n]) for n in names]
-                cells += [_fmt(r[f"success_{CONTROL}"]), _fmt(r[f"success_{TREATMENT}"])]
+                cells += [r["planner"], _fmt(r["success"]), _fmt(r["success_baseline"])]
                 for key, _ in RATIO_METRICS:
                     d = 2 if key.endswith("_s") else 1
-                    cells += [_fmt(r[f"{key}_{CONTROL}"], d), _fmt(r[f"{key}_{TREATMENT}"], d)]
+                    cells += [_fmt(r[key], d), _fmt(r[f"{key}_baseline"], d)]
                     cells.append(_fmt(r[f"{key}_ratio"]))
                 lines.append("| " + " | ".join(cells) + " |")
             lines.append("")
     else:
-        lines += ["Ratios need both cRRT and mRRT; the means are in `points.csv`.", ""]
+        lines += [f"Ratios need a planner besides {base}; the means are in `points.csv`.", ""]
     if plots:
         lines += ["## Ratio plots (other settings marginalised)", ""]
         lines += [f"![{p}]({p})" for p in plots]
@@ -678,8 +706,9 @@ def report_markdown(spec, task_names, rows, ratios, summary, plots, wall_s: floa
 
 
 def plot_ratios(spec, task_names, records, info, axis: str, path: Path) -> None:
-    """``path``: the mRRT/cRRT ratios against ``axis``'s values, one line per task, a panel
-    per metric; other settings marginalised (see :func:`marginal_ratios`)."""
+    """``path``: each planner's ratios to the baseline against ``axis``'s values, one line per
+    task and planner, a panel per metric; other settings marginalised (see
+    :func:`marginal_ratios`)."""
     from matplotlib.figure import Figure  # no pyplot: no backend, no global figure list
 
     values = spec.grid.values(axis)
@@ -689,10 +718,14 @@ def plot_ratios(spec, task_names, records, info, axis: str, path: Path) -> None:
     fig = Figure(figsize=(4 * len(RATIO_METRICS), 3.4))
     axes = fig.subplots(1, len(RATIO_METRICS))
     for ax, (key, label) in zip(axes, RATIO_METRICS, strict=True):
+        several = len(spec.planners) > 2
         for task in task_names:
-            ax.plot(xs, data[task][key], marker="o", label=task)
+            for p, by_metric in data[task].items():
+                ax.plot(xs, by_metric[key], marker="o", label=f"{task} {p}" if several else task)
         ax.axhline(1.0, color="grey", lw=0.8, ls="--")
-        ax.set_title(f"mRRT/cRRT {label}")
+        others = [p for p in spec.planners if p != spec.baseline]
+        name = "/".join(others) if len(others) < 3 else "planner"
+        ax.set_title(f"{name}/{spec.baseline} {label}")
         ax.set_xlabel(axis)
         if numeric and min(xs) > 0 and max(xs) / min(xs) >= 4:
             ax.set_xscale("log")
@@ -711,11 +744,19 @@ def plot_ratios(spec, task_names, records, info, axis: str, path: Path) -> None:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``mrrt sweep`` flags."""
-    from .cli_common import add_runner_arguments, output_dir, positive_int, results_dir, seed
+    from .cli_common import (
+        add_planner_arguments,
+        add_runner_arguments,
+        output_dir,
+        positive_int,
+        results_dir,
+        seed,
+    )
 
     p.description = (
-        "cRRT vs mRRT over a grid of named settings: records, points.csv, report.md with the "
-        "mRRT/cRRT ratios per grid point, and ratio plots against each swept setting."
+        "Planners (default cRRT and mRRT) over a grid of named settings: records, points.csv, "
+        "report.md with each planner's ratios to the baseline's per grid point, and ratio plots "
+        "against each swept setting."
     )
     p.add_argument(
         "grid_file",
@@ -734,7 +775,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         + ", ".join(sorted(SETTINGS)),
     )
     p.add_argument("--tasks", nargs="+", help="shipped task names or demonstration files")
-    p.add_argument("--planners", nargs="+", help="planners (default: cRRT mRRT)")
+    add_planner_arguments(p)
     p.add_argument("--trials", type=positive_int, help="trials per point and planner (10)")
     p.add_argument("--seed", type=seed, help="trial i uses planner seed SEED + i (0)")
     p.add_argument(
@@ -761,7 +802,7 @@ def spec_from_args(args: argparse.Namespace) -> SweepSpec:
         keys = read_grid_file(args.grid_file)
     grid = keys.pop("grid", Grid())
     flags = Grid(tuple(args.grid)) if args.grid else Grid()
-    for name in ("tasks", "planners", "trials", "seed"):
+    for name in ("tasks", "planners", "baseline", "trials", "seed"):
         v = getattr(args, name, None)
         if v is not None:
             keys[name] = v
@@ -777,7 +818,7 @@ def check_spec(spec: SweepSpec):
     """
     from ..demonstrations import as_task
     from ..sim import RolloutConfig
-    from .backends import get
+    from .planner_registry import get
 
     for p in spec.planners:
         try:
@@ -886,6 +927,7 @@ def main(args: argparse.Namespace) -> int:
                 "tasks": list(spec.tasks),
                 "task_names": names,
                 "planners": list(spec.planners),
+                "baseline": spec.baseline,
                 "trials": spec.trials,
                 "seed": spec.seed,
                 "grid": spec.grid.to_json(),

@@ -33,7 +33,7 @@ from ..registry import RobotDriver, registry
 from ..runner import Job, Worker
 from ..sim import EndSupport, ExecutionConfig, RolloutConfig, swing_position
 from ..task_goals import MRRT_MANIFOLD_TOLERANCE
-from . import backends
+from . import planner_registry
 from .cache import load_or_train
 
 SAMPLINGS = ("box", "manifold")
@@ -450,7 +450,7 @@ def run_trial(
         RobotError: an unknown planner, a bad seed or goal.
     """
     settings = settings or PlannerSettings()
-    backend = backends.get(planner)  # a typo fails before any work
+    plan = planner_registry.get(planner)  # a typo fails before any work
     drv = registry().driver(setup.robot)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
         raise RobotError(f"seed must be an integer in [0, 2**63); got {seed!r}")
@@ -466,7 +466,7 @@ def run_trial(
         t(setup.upper),
         names=tuple(robot.planning_joints),
     )
-    result = backend(problem, evaluator, setup, settings, seed, {} if models is None else models)
+    result = plan(problem, evaluator, setup, settings, seed, {} if models is None else models)
     m = result.metrics
     rec = {
         "task": setup.task,

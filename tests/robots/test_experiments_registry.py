@@ -9,7 +9,7 @@ import pytest
 
 import robots.experiments as ex
 from robots import RobotError
-from robots.experiments import PLANNERS, ExperimentConfig, backends
+from robots.experiments import PLANNERS, ExperimentConfig, planner_registry
 
 
 def test_package_exports_the_function_run_and_no_submodule_is_shadowed():
@@ -33,7 +33,7 @@ def test_the_command_line_spells_every_registered_planner():
 
 def test_unknown_planner_is_an_error_not_mrrt():
     with pytest.raises(RobotError, match="unknown planner 'mRTT'"):
-        backends.get("mRTT")
+        planner_registry.get("mRTT")
     with pytest.raises(RobotError, match="unknown planner 'crrt'"):
         ExperimentConfig(planners=("crrt", "mRRT"))
 
@@ -43,7 +43,8 @@ def test_run_trial_refuses_a_typo(monkeypatch):
 
     calls = []
     setup = trial.TaskSetup("t", None, "ck", 0.1, [0.0], [1.0], [-2.0], [2.0])
-    monkeypatch.setattr(backends, "PLANNERS", {"mRRT": lambda *a: calls.append(a)}, raising=True)
+    fake = {"mRRT": lambda *a: calls.append(a)}
+    monkeypatch.setattr(planner_registry, "PLANNERS", fake, raising=True)
     with pytest.raises(RobotError, match="unknown planner"):
         trial.run_trial(setup, "MRRT", 0, robot=SimpleNamespace(planning_joints=("j",)),
                         evaluator=object())  # fmt: skip
@@ -73,10 +74,10 @@ def test_manifold_tolerance_is_a_config_setting(monkeypatch):
         def solve(self):
             return "result"
 
-    monkeypatch.setattr(backends, "ManifoldRRT", FakeMRRT)
+    monkeypatch.setattr(planner_registry, "ManifoldRRT", FakeMRRT)
     setup = SimpleNamespace(checkpoint="ck", step_size=0.1)
     cfg = ExperimentConfig(manifold_tolerance=0.123)
-    assert backends.mrrt(None, None, setup, cfg.settings, 0, {"ck": object()}) == "result"
+    assert planner_registry.mrrt(None, None, setup, cfg.settings, 0, {"ck": object()}) == "result"
     assert seen["tol"] == 0.123
     assert ExperimentConfig().manifold_tolerance == 0.05
     with pytest.raises(RobotError, match="manifold_tolerance"):
@@ -96,7 +97,7 @@ def test_generate_raises_robot_error(monkeypatch, robot):
 
 
 def test_the_viewer_offers_every_registered_planner():
-    from robots.experiments.backends import PLANNERS
+    from robots.experiments.planner_registry import PLANNERS
     from robots.viewer.config import PLANNER_NAMES
 
     assert sorted(PLANNER_NAMES) == sorted(PLANNERS)

@@ -46,14 +46,7 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
         help=f"shipped tasks ({', '.join(with_paper)} with the paper's values; "
         f"{', '.join(without)} without) or demonstration files (default step kick backstep)",
     )
-    p.add_argument(
-        "--planners",
-        nargs="+",
-        type=cc.planner_name,
-        metavar="NAME",
-        help=f"planners to compare, one column each, the first the ratios' baseline "
-        f"({', '.join(cc.PLANNER_NAMES)}; default crrt mrrt)",
-    )
+    cc.add_planner_arguments(p)
     p.add_argument(
         "--max-iterations",
         type=cc.positive_int,
@@ -111,6 +104,8 @@ def _table1_config(args):
         kw["tasks"] = tuple(args.tasks)
     if args.planners:
         kw["planners"] = tuple(args.planners)
+    if args.baseline is not None:
+        kw["baseline"] = args.baseline
     return ExperimentConfig(**kw)
 
 
