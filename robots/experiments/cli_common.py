@@ -113,15 +113,44 @@ def existing_file(text: str) -> Path:
     return p
 
 
+RUNNERS = ("local", "ray")
+"""The runners of ``--runner`` (:class:`robots.runner.RunnerConfig`'s ``backend``)."""
+
+
+class _DeprecatedAlias(argparse.Action):
+    """An old spelling of a flag: stores into the new flag's dest and says so on stderr."""
+
+    def __init__(self, option_strings, dest, new: str = "", **kw) -> None:
+        self.new = new
+        super().__init__(option_strings, dest, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        import sys
+
+        print(f"{parser.prog}: warning: {option_string} is deprecated; use {self.new}",
+              file=sys.stderr)  # fmt: skip
+        setattr(namespace, self.dest, values)
+
+
 def add_runner_arguments(p: argparse.ArgumentParser, default_workers: int | None = None) -> None:
-    """Add ``--backend``, ``--workers``, ``--address`` and ``--resume`` to a subcommand."""
+    """Add ``--runner`` (``--backend``, its deprecated old name), ``--workers``, ``--address``
+    and ``--resume`` to a subcommand."""
     g = p.add_argument_group("execution of the trials")
     g.add_argument(
-        "--backend",
-        choices=("local", "ray"),
+        "--runner",
+        choices=RUNNERS,
         default="local",
         help="local: a process pool on this machine (default); ray: Ray actors "
         "(pip install 'manifold-rrt[distributed]')",
+    )
+    g.add_argument(
+        "--backend",
+        dest="runner",
+        choices=RUNNERS,
+        action=_DeprecatedAlias,
+        new="--runner",
+        metavar="{local,ray}",
+        help="deprecated name of --runner",
     )
     g.add_argument(
         "--workers",
@@ -132,7 +161,7 @@ def add_runner_arguments(p: argparse.ArgumentParser, default_workers: int | None
     g.add_argument(
         "--address",
         default=None,
-        help="Ray cluster address ('auto' or host:port); without it --backend ray starts a "
+        help="Ray cluster address ('auto' or host:port); without it --runner ray starts a "
         "local Ray instance",
     )
     g.add_argument(
@@ -170,10 +199,10 @@ def runner_config(args: argparse.Namespace, records_path: Path, sweep: str | Non
     """The :class:`robots.runner.RunnerConfig` of parsed runner flags."""
     from ..runner import RunnerConfig
 
-    if args.address is not None and args.backend != "ray":
-        raise argparse.ArgumentTypeError("--address needs --backend ray")
+    if args.address is not None and args.runner != "ray":
+        raise argparse.ArgumentTypeError("--address needs --runner ray")
     return RunnerConfig(
-        backend=args.backend,
+        backend=args.runner,
         workers=args.workers,
         address=args.address,
         records_path=records_path,

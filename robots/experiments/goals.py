@@ -749,7 +749,7 @@ def main(args: argparse.Namespace | Sequence[str] | None = None) -> int:
     runner = cli_common.runner_config(args, out.records_path)
     print(
         f"goals: tasks {', '.join(cfg.tasks)}; {cfg.trials} trials per target and planner; "
-        f"{args.workers} {args.backend} workers -> {out.out}",
+        f"{args.workers} {args.runner} workers -> {out.out}",
         file=sys.stderr,
     )
     with out:

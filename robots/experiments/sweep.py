@@ -872,8 +872,8 @@ def main(args: argparse.Namespace) -> int:
         spec = spec_from_args(args)
         tasks = check_spec(spec)
         check_output_dir(args.out)
-        if args.address is not None and args.backend != "ray":
-            raise SweepError("--address needs --backend ray")
+        if args.address is not None and args.runner != "ray":
+            raise SweepError("--address needs --runner ray")
     except (SweepError, OutputDirError) as e:
         return _error(str(e))
     try:

@@ -135,3 +135,15 @@ def test_sweep_marginal_ratios_per_planner():
     assert list(data["step"]) == list(FOUR[1:])
     assert data["step"]["mRRT-Connect"]["n_samples"] == pytest.approx([4.0, 4.0])
     assert not any(math.isnan(v) for d in data["step"].values() for v in d["n_invalid"])
+
+
+@pytest.mark.parametrize("command", ["table1", "goals", "sweep"])
+def test_runner_flag_and_its_deprecated_old_name(command, capsys):
+    from robots.experiments.cli.main import build_parser
+
+    p = build_parser(command)
+    assert p.parse_args([command]).runner == "local"
+    assert p.parse_args([command, "--runner", "ray"]).runner == "ray"
+    assert "deprecated" not in capsys.readouterr().err
+    assert p.parse_args([command, "--backend", "ray"]).runner == "ray"
+    assert "--backend is deprecated; use --runner" in capsys.readouterr().err

@@ -174,7 +174,7 @@ def test_bad_output_or_runner_flags_exit_2_before_work(tmp_path, capsys):
     f.write_text("x")
     assert goals.main(["--out", str(f)]) == 2
     assert goals.main(["--address", "auto", "--out", str(tmp_path / "o")]) == 2
-    assert "needs --backend ray" in capsys.readouterr().err
+    assert "needs --runner ray" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 

@@ -64,9 +64,9 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _table1_check(args) -> None:
-    if args.address is not None and args.backend != "ray":
-        raise UsageError("--address needs --backend ray")
-    if args.backend == "ray":
+    if args.address is not None and args.runner != "ray":
+        raise UsageError("--address needs --runner ray")
+    if args.runner == "ray":
         from ...runner import BackendUnavailableError, import_ray
 
         try:
@@ -117,12 +117,12 @@ def _table1(args) -> int:
     _table1_check(args)
     try:
         cfg = _table1_config(args)
-        runner = RunnerConfig(backend=args.backend, workers=args.workers, address=args.address)
+        runner = RunnerConfig(backend=args.runner, workers=args.workers, address=args.address)
     except RobotError as e:
         raise UsageError(str(e)) from None
     print(
         f"Table 1: tasks {', '.join(cfg.tasks)}; {cfg.trials} trials; {args.workers} "
-        f"{'Ray actors' if args.backend == 'ray' else 'workers'} -> {cfg.out}"
+        f"{'Ray actors' if args.runner == 'ray' else 'workers'} -> {cfg.out}"
     )
     try:
         results = run(cfg, runner=runner, resume=args.resume)
