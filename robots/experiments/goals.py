@@ -313,27 +313,22 @@ def _job_id(t: Target, planner: str, trial: int) -> str:
 def build_jobs(cfg: GoalsConfig, plan: Sequence[dict]):
     """The runner's jobs: every task x target with a goal x planner x trial."""
     from ..runner import Job
+    from .trial_spec import TrialSpec
 
     jobs = []
-    settings = cfg.settings.to_json()
+    execution = execution_config(cfg.execution)
     for item in plan:
-        setup = item["setup"].job_json()
         for t, g in zip(item["targets"], item["goals"], strict=True):
             if g["status"] != "ok":
                 continue
             for planner in cfg.planners:
                 for trial in range(cfg.trials):
-                    params = {
-                        "setup": setup,
-                        "planner": planner,
-                        "seed": cfg.seed + trial,
-                        "settings": settings,
-                        "goal": g["q"],
-                        "target": list(t.position),
-                        "execution": dict(cfg.execution),
-                        "labels": {"target": t.label, "kind": t.kind, "trial": trial},
-                    }
-                    jobs.append(Job(_job_id(t, planner, trial), params))
+                    spec = TrialSpec(
+                        item["setup"], planner, cfg.seed + trial, cfg.settings,
+                        goal=g["q"], target=t.position, execution=execution,
+                        labels={"target": t.label, "kind": t.kind, "trial": trial},
+                    )  # fmt: skip
+                    jobs.append(Job(_job_id(t, planner, trial), spec.to_json()))
     return jobs
 
 

@@ -122,6 +122,7 @@ def table_markdown(
     tasks: tuple[str, ...],
     planners: tuple[str, ...] = DEFAULT_PLANNERS,
     setups: dict | None = None,
+    failures: list[dict] | tuple = (),
 ) -> str:
     """The layout of seed Table 1, one column per task and planner (in ``planners``' order):
     our mean +- std over successful trials, the paper's value in brackets where the paper has
@@ -132,7 +133,8 @@ def table_markdown(
     physical end error of the swing foot over every found path, whether or not its execution
     passed [mm] (rows the paper does not have; shown when the records carry an execution); the
     known-constraint violation rows (:func:`violation_rows`; ``setups``: the results' setups as
-    JSON, for the demonstrations' own); and the mean planning time.
+    JSON, for the demonstrations' own); and the mean planning time. ``failures``: trials whose
+    worker raised (``{"task", "planner", ...}``), counted in the successful-trials row.
 
     Raises:
         RobotError: a record of a planner not in ``planners`` (it would vanish from the table).
@@ -153,7 +155,9 @@ def table_markdown(
     for t in tasks:
         for p in planners:
             rs = [r for r in records if r["task"] == t and r["planner"] == p]
-            succ.append(f"{sum(r['success'] for r in rs)}/{len(rs)}")
+            nf = sum(f["task"] == t and f["planner"] == p for f in failures)
+            failed = f" ({nf} failed)" if nf else ""
+            succ.append(f"{sum(r['success'] for r in rs)}/{len(rs) + nf}{failed}")
             execd.append(f"{sum(bool(r.get('executable')) for r in rs)}/{len(rs)}")
             e = [r["task_error_mm"] for r in rs if r.get("task_error_mm") is not None]
             err.append("n/a" if not e else f"{np.median(e):.1f}")
@@ -281,6 +285,8 @@ def render_executions(
 
 def trials_csv(records: list[dict]) -> str:
     """One row per trial: every scalar field, ``invalid_reasons`` as JSON (no path)."""
+    if not records:
+        return "task,planner,trial\n"
     fields = [k for k in records[0] if k not in ("path", "invalid_reasons", "goal", "settings")]
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=fields + ["invalid_reasons"], lineterminator="\n")
@@ -310,7 +316,8 @@ def write_set(results: dict, cfg: ExperimentConfig, rs, t0: float | None = None)
     tasks = tuple(results["setups"])
     rs.write_text("trials.csv", trials_csv(records))
     planners = cfg.planners
-    table = table_markdown(records, tasks, planners, results["setups"])
+    failures = results.get("failures") or []
+    table = table_markdown(records, tasks, planners, results["setups"], failures)
     rs.write_text("table1.md", table + "\n")
     rel = {p: relative_changes(records, tasks, cfg.baseline, p) for p in planners if p != cfg.baseline}
     bar_chart(records, tasks, rs.path("bars.png"), planners)
@@ -466,6 +473,14 @@ def _report_text(results, cfg, table, rel, strips) -> str:
             + paper_note,
             "",
         ]
+    failures = results.get("failures") or []
+    if failures:
+        lines += [f"## Failed trials ({len(failures)}: their worker raised; counted in the "
+                  "successful-trials row, in no mean)", ""]  # fmt: skip
+        for f in failures:
+            last = (f["error"] or "failed").strip().splitlines()[-1][:200]
+            lines.append(f"- {f['task']} {f['planner']} trial {f['trial']}: {last}")
+        lines.append("")
     lines += _findings(records, cfg)
     for p, r in rel.items():
         lines += [""] + ([f"{p} versus {base}:", ""] if len(rel) > 1 else [])

@@ -466,30 +466,23 @@ def build_jobs(spec: SweepSpec, task_names: Sequence[str], setups: Mapping[tuple
     """
     from ..runner import Job
     from .trial import PlannerSettings
+    from .trial_spec import TrialSpec
 
     jobs, info = [], {}
     points = spec.grid.points()
     for ti, name in enumerate(task_names):
         for pi, point in enumerate(points):
             planner_point, n_demos, rollout = split_point(point)
-            settings = PlannerSettings(**planner_point).to_json()
-            setup = setups[ti, n_demos].job_json()
+            settings = PlannerSettings(**planner_point)
+            setup = setups[ti, n_demos]
             label = spec.grid.label(point)
             for planner in spec.planners:
                 for trial in range(spec.trials):
-                    params = {
-                        "setup": setup,
-                        "planner": planner,
-                        "seed": spec.seed + trial,
-                        "settings": settings,
-                        "goal": None,
-                        "target": None,
-                        "execution": None,
-                        "rollout": rollout or None,
-                        "labels": {"point": label, "trial": trial},
-                    }
+                    trial_spec = TrialSpec(setup, planner, spec.seed + trial, settings,
+                                           rollout=rollout or None,
+                                           labels={"point": label, "trial": trial})  # fmt: skip
                     jid = job_id(name, label, planner, trial)
-                    jobs.append(Job(jid, params))
+                    jobs.append(Job(jid, trial_spec.to_json()))
                     info[jid] = JobInfo(name, pi, planner, trial)
     return jobs, info
 

@@ -13,7 +13,6 @@ from typing import Any
 
 from torchmanifold import numerics
 
-from ..exceptions import RobotError
 from ..runner import Job, ResultSet, RunnerConfig, run_jobs
 from .config import ExperimentConfig
 from .trial import TaskSetup, TrialWorker, prepare_task, task_driver
@@ -27,27 +26,20 @@ def job_id(task: str, planner: str, trial: int) -> str:
 def make_jobs(cfg: ExperimentConfig, setups: dict[str, TaskSetup]) -> list[Job]:
     """One job per task x trial x planner (in that order).
 
-    A job's params hold the task's setup without its training summary (which records times and
-    whether the model came from the cache, and would make a resumed run's jobs differ), the
-    planner, the seed ``cfg.seed + trial``, the planner settings, the execution settings and
-    the label ``{"trial": i}``.
+    A job's params are its :class:`~robots.experiments.trial_spec.TrialSpec`'s JSON: the
+    task's setup (without the training timings and cache flags, which would make a resumed
+    run's jobs differ), the planner, the seed ``cfg.seed + trial``, the planner settings, the
+    execution settings and the label ``{"trial": i}``.
     """
-    settings = cfg.settings.to_json()
-    execution = None if cfg.execution is None else asdict(cfg.execution)
+    from .trial_spec import TrialSpec
+
     jobs = []
     for name, setup in setups.items():
-        sj = setup.job_json()
         for trial in range(cfg.trials):
             for planner in cfg.planners:
-                params = {
-                    "setup": sj,
-                    "planner": planner,
-                    "seed": cfg.seed + trial,
-                    "settings": settings,
-                    "execution": execution,
-                    "labels": {"trial": trial},
-                }
-                jobs.append(Job(job_id(name, planner, trial), params))
+                spec = TrialSpec(setup, planner, cfg.seed + trial, cfg.settings,
+                                 execution=cfg.execution, labels={"trial": trial})  # fmt: skip
+                jobs.append(Job(job_id(name, planner, trial), spec.to_json()))
     return jobs
 
 
@@ -97,6 +89,19 @@ def model_hashes(setups: dict[str, TaskSetup]) -> dict[str, str]:
     return {k: digest(load(v.checkpoint)) for k, v in setups.items()}
 
 
+def failed_trials(jobs: list[Job], summary) -> list[dict[str, Any]]:
+    """The failed jobs of a run as ``{"job_id", "task", "planner", "trial", "error"}``, in job
+    order (the failure policy: :mod:`robots.experiments.trial_spec`)."""
+    errors = {f.job_id: f.error for f in summary.failures}
+    out = []
+    for j in jobs:
+        if j.id in errors:
+            p = j.params
+            out.append({"job_id": j.id, "task": p["setup"]["task"], "planner": p["planner"],
+                        "trial": p["labels"]["trial"], "error": errors[j.id]})  # fmt: skip
+    return out
+
+
 def run(
     cfg: ExperimentConfig,
     *,
@@ -125,16 +130,18 @@ def run(
 
     Returns:
         ``{"config", "setups", "records", "prepare_time_s", "total_time_s", "run_id",
-        "numerics", "model_sha256", "report"}``: ``numerics`` is this process's
+        "numerics", "model_sha256", "failures", "n_failed", "report"}``: ``numerics`` is this
+        process's
         :func:`torchmanifold.numerics.describe` (the workers inherit it), ``model_sha256`` the
         :func:`torchmanifold.tensor_sha256` of each task's manifold; the records are
         :func:`run_trial`'s plus ``trial``, in task, planner,
-        trial order; ``report`` is the report's path.
+        trial order; ``failures`` the trials whose worker raised (:func:`failed_trials`: the
+        run goes on without them, the table counts them and the report names them; the
+        command exits 1); ``report`` is the report's path.
 
     Raises:
         robots.runner.OutputDirError: ``cfg.out`` is unusable or in use (before any work).
         robots.runner.RunInterrupted: SIGINT/SIGTERM; the finished trials stay for a resume.
-        RobotError: a trial failed (its traceback in the message).
     """
     from . import report
 
@@ -148,15 +155,11 @@ def run(
             base, records_path=rs.records_path, resume=resume or base.resume, progress=progress
         )
         summary = run_jobs(jobs, TrialWorker, rc, context={"rollout": asdict(cfg.rollout)})
-        if summary.failures:
-            f = summary.failures[0]
-            raise RobotError(
-                f"{summary.n_failed} of {summary.n_jobs} trials failed; first, {f.job_id}:\n"
-                f"{f.error}"
-            )
+        failures = failed_trials(jobs, summary)
         order = {j.id: k for k, j in enumerate(jobs)}
         names = list(setups)
-        records = [r.record for r in sorted(summary.records, key=lambda r: order[r.job_id])]
+        ok = [r for r in summary.records if r.ok]  # the failed ones are in ``failures``
+        records = [r.record for r in sorted(ok, key=lambda r: order[r.job_id])]
         records.sort(key=lambda r: (names.index(r["task"]), r["planner"], r["trial"]))
         results = {
             "config": cfg.to_json(),
@@ -167,6 +170,8 @@ def run(
             "run_id": rs.run_id,
             "numerics": numerics.describe(),
             "model_sha256": model_hashes(setups),
+            "failures": failures,
+            "n_failed": len(failures),
             "runner": {
                 "backend": rc.backend,
                 "workers": rc.workers,

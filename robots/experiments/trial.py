@@ -17,7 +17,7 @@ import math
 import os
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -100,6 +100,8 @@ class PlannerSettings:
     @classmethod
     def from_json(cls, data: Mapping[str, Any] | None) -> PlannerSettings:
         """Settings from a dict; missing keys take the defaults, unknown keys are an error."""
+        if data is not None and not isinstance(data, Mapping):
+            raise RobotError(f"planner settings are a table of their fields; got {data!r}")
         data = dict(data or {})
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
@@ -190,8 +192,30 @@ class TaskSetup:
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> TaskSetup:
+        """A setup from :meth:`to_json`'s form (also the older forms this project wrote: the
+        keys in :data:`LEGACY_SETUP_KEYS` are read and ignored).
+
+        Raises:
+            RobotError: not a table, an unknown key or a missing one, named (as
+                :meth:`PlannerSettings.from_json` does).
+        """
+        if not isinstance(data, Mapping):
+            raise RobotError(f"a task setup is a table of its fields; got {data!r}")
         known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known - set(LEGACY_SETUP_KEYS))
+        if unknown:
+            raise RobotError(f"unknown task setup key(s) {unknown}; known: {sorted(known)}")
+        required = [f.name for f in fields(cls) if f.default is MISSING
+                    and f.default_factory is MISSING]  # fmt: skip
+        missing = [k for k in required if k not in data]
+        if missing:
+            raise RobotError(f"task setup: missing key(s) {missing}")
         return cls(**{k: v for k, v in data.items() if k in known})
+
+
+LEGACY_SETUP_KEYS = ("tolerance",)
+"""Keys of task setups written by earlier versions, read and ignored: ``tolerance`` (now
+``tolerance_steps * step_size`` from the planner settings)."""
 
 
 def _source(task: Task | str | os.PathLike) -> str | None:
@@ -561,12 +585,10 @@ class TrialWorker(Worker):
     its driver). It sets torch to 1 thread; each job's robot (its setup's) is loaded on first
     use, once per worker.
 
-    ``run(job)``: ``job.params`` = ``{"setup": TaskSetup.to_json(), "planner": str,
-    "seed": int, "settings": dict (PlannerSettings fields; missing = defaults)}`` and
-    optionally ``"goal"`` (a configuration), ``"target"`` ((3,) [m]), ``"execution"``
-    (ExecutionConfig fields as a dict; null or missing = no execution; ``{}`` = defaults),
-    ``"rollout"`` (overrides the context's for this job) and ``"labels"`` (a dict copied
-    into the record first, e.g. ``{"trial": 3}``). Returns :func:`run_trial`'s record.
+    ``run(job)``: ``job.params`` is a :class:`~robots.experiments.trial_spec.TrialSpec`'s
+    JSON (read strictly: an unknown key or a bad value fails the job with its name); its
+    ``rollout`` overrides the context's for this job, its ``labels`` are copied into the
+    record first. Returns :func:`run_trial`'s record.
     One evaluator is built per robot, task and distinct rollout config, one model per
     checkpoint.
     """
@@ -594,23 +616,24 @@ class TrialWorker(Worker):
         return self.evaluators[key]
 
     def run(self, job: Job) -> dict[str, Any]:
-        p = job.params
-        rollout = self.default_rollout if p.get("rollout") is None else p["rollout"]
-        execution = p.get("execution")
-        setup = TaskSetup.from_json(p["setup"])
+        from .trial_spec import TrialSpec
+
+        spec = TrialSpec.from_json(job.params)  # strict: a bad key or value is named
+        setup = spec.setup
+        rollout = self.default_rollout if spec.rollout is None else spec.rollout
         rec = run_trial(
             setup,
-            p["planner"],
-            int(p["seed"]),
-            PlannerSettings.from_json(p.get("settings")),
+            spec.planner,
+            spec.seed,
+            spec.settings,
             robot=self.robot(setup.robot),
             evaluator=self.evaluator(setup.robot, setup.task, rollout),
             models=self.models,
-            goal=p.get("goal"),
-            execution=None if execution is None else execution_config(execution),
-            target=p.get("target"),
+            goal=spec.goal,
+            execution=spec.execution,
+            target=spec.target,
         )
-        return {**dict(p.get("labels") or {}), **rec}
+        return {**spec.labels, **rec}
 
     def close(self) -> None:
         for ev in self.evaluators.values():

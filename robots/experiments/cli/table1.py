@@ -136,6 +136,10 @@ def _table1(args) -> int:
 
     print(numerics_line(results))
     print(f"done in {results['total_time_s'] / 60:.1f} min; report: {results['report']}")
+    if results["n_failed"]:
+        print(f"mrrt table1: {results['n_failed']} trials failed (named in the report)",
+              file=sys.stderr)  # fmt: skip
+        return 1
     return 0
 
 
