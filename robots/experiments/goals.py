@@ -690,7 +690,7 @@ def run(cfg: GoalsConfig, out, runner) -> dict:
 
 def config_from_args(args: argparse.Namespace) -> GoalsConfig:
     """The :class:`GoalsConfig` of parsed flags."""
-    kw: dict[str, Any] = {"seed": args.seed}
+    kw: dict[str, Any] = {} if args.seed is None else {"seed": args.seed}
     settings = PlannerSettings()
     if args.quick:
         kw.update(trials=2, holdout=dict(QUICK_HOLDOUT), lateral=QUICK_LATERAL)

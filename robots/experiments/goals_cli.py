@@ -103,12 +103,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--tasks", nargs="+", choices=TASKS, help="tasks (default all three)")
     p.add_argument(
-        "--trials", type=cli_common.positive_int, help="trials per target and planner (10)"
+        "--trials",
+        type=cli_common.positive_int,
+        help="trials per target and planner (default 10)",
     )
+    from .planner_settings import PlannerSettings
+
     p.add_argument(
         "--max-iterations",
         type=cli_common.positive_int,
-        help="iteration budget per planning run (default 3000; --quick 1000)",
+        help="iteration budget per planning run "
+        f"(default {PlannerSettings.max_iterations}; --quick 1000)",
     )
     p.add_argument(
         "--holdout",
@@ -133,7 +138,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     cli_common.add_planner_arguments(p)
     p.add_argument(
-        "--seed", type=cli_common.seed, default=0, help="trial i uses planner seed SEED + i"
+        "--seed", type=cli_common.seed, help="trial i uses planner seed SEED + i (default 0)"
     )
     p.add_argument(
         "--out", type=cli_common.results_dir, default=Path("results/goals"),

@@ -18,8 +18,9 @@ file, from ``--grid NAME=V1,V2,...`` flags, or from both (a flag replaces the fi
     goal_bias = [0.05, 0.1, 0.2]
 
 A one-valued axis is a fixed setting (in every job, in no plot). The named settings
-(:data:`SETTINGS`) are the planner settings (``robots.experiments.trial.PlannerSettings``; not
-``max_time_s``, a wall-time budget that would make records depend on the machine),
+(:data:`SETTINGS`) are the planner settings (the fields of
+``robots.experiments.planner_settings.PlannerSettings`` whose metadata make them sweepable:
+all but ``max_time_s``, a wall-time budget that would make records depend on the machine),
 ``n_demos`` (the manifold is trained on the first ``n`` demonstrations, the original first) and
 the evaluator's thresholds (``robots.sim.RolloutConfig`` fields). Every name and value is checked
 before any work.
@@ -141,18 +142,19 @@ class Setting:
     help: str
 
 
+_CHECKS = {"positive": _positive, "probability": _probability, "positive_int": _positive_int}
+"""The value checks a :class:`PlannerSettings` field's ``"sweep"`` metadata names."""
+
+
 def _settings() -> dict[str, Setting]:
+    from .planner_settings import PlannerSettings
+
     s = [
-        Setting("step_scale", "planner", _positive, "step = step_scale x the task's dx"),
-        Setting("goal_bias", "planner", _probability, "probability of sampling the goal"),
-        Setting("max_iterations", "planner", _positive_int, "iteration budget per run"),
-        Setting("tolerance_steps", "planner", _positive, "goal tolerance in steps"),
-        Setting("crrt_norm", "planner", _choice(1, 2), "cRRT's metric: 1 (paper) or 2"),
-        Setting("manifold_tolerance", "planner", _positive, "mRRT's start/goal tolerance [rad]"),
-        Setting("sampling", "planner", _choice("box", "manifold"), "mRRT's random samples"),
-        Setting("backend", "planner", _choice("auto", "torch", "compiled"), "mRRT's manifold code"),
-        Setting("n_demos", "demos", _positive_int, "demonstrations the manifold is trained on"),
+        Setting(name, "planner", _choice(*check) if isinstance(check, tuple) else _CHECKS[check],
+                help)  # fmt: skip
+        for name, (check, help) in PlannerSettings.sweepable().items()
     ]
+    s.append(Setting("n_demos", "demos", _positive_int, "demonstrations trained on"))
     rollout = {
         "motion_time": "servo motion per expansion [s]",
         "settle_time": "settling after it [s]",
@@ -769,8 +771,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--tasks", nargs="+", help="shipped task names or demonstration files")
     add_planner_arguments(p)
-    p.add_argument("--trials", type=positive_int, help="trials per point and planner (10)")
-    p.add_argument("--seed", type=seed, help="trial i uses planner seed SEED + i (0)")
+    p.add_argument(
+        "--trials", type=positive_int,
+        help=f"trials per point and planner (default {SweepSpec.trials})",
+    )
+    p.add_argument(
+        "--seed", type=seed, help=f"trial i uses planner seed SEED + i (default {SweepSpec.seed})"
+    )
     p.add_argument(
         "--out", type=results_dir, default=Path("results/sweep"),
         help="results folder: new, empty, or an earlier result set (default results/sweep)"

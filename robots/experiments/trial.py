@@ -32,82 +32,14 @@ from ..exceptions import RobotError
 from ..registry import RobotDriver, registry
 from ..runner import Job, Worker
 from ..sim import EndSupport, ExecutionConfig, RolloutConfig, swing_position
-from ..task_goals import MRRT_MANIFOLD_TOLERANCE
 from . import planner_registry
 from .cache import load_or_train
-
-SAMPLINGS = ("box", "manifold")
-BACKENDS = ("torch", "compiled", "auto")
+from .planner_settings import BACKENDS, SAMPLINGS, PlannerSettings  # noqa: F401  (re-exported)
 
 
 def _finite_positive(name: str, v: Any) -> None:
     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
         raise RobotError(f"{name} must be a finite number > 0; got {v!r}")
-
-
-@dataclass(frozen=True)
-class PlannerSettings:
-    """What a sweep varies; the defaults are Table 1's (the same for every task).
-
-    Attributes:
-        goal_bias: probability of sampling the goal (0.1 in the paper), in [0, 1].
-        step_scale: the expansion step is ``dx = step_scale * setup.step_size``, the task's
-            neighbour step size (:func:`planners.neighbour_step_size`) scaled.
-        max_iterations: iteration budget of every planning run.
-        tolerance_steps: goal tolerance in steps: ``tolerance = tolerance_steps * dx`` (1: the
-            goal is one step away) [configuration units].
-        crrt_norm: norm of cRRT's metric, 1 or 2; 2 makes a cRRT step of dx as long as mRRT's
-            geodesic step of dx (the paper's L1 metric is norm=1).
-        manifold_tolerance: mRRT's start and goal must lie within this distance of the learned
-            manifold [rad].
-        backend: mRRT's manifold computation: "auto" (compiled where available), "torch",
-            "compiled".
-        sampling: mRRT's random points: "box" (seed Algorithm 2) or "manifold" (opt-in).
-        max_time_s: wall-time budget of one planning run [s], or None (no budget).
-    """
-
-    goal_bias: float = 0.1
-    step_scale: float = 1.0
-    max_iterations: int = 3000
-    tolerance_steps: float = 1.0
-    crrt_norm: int = 2
-    manifold_tolerance: float = MRRT_MANIFOLD_TOLERANCE
-    backend: str = "auto"
-    sampling: str = "box"
-    max_time_s: float | None = None
-
-    def __post_init__(self) -> None:
-        gb = self.goal_bias
-        if isinstance(gb, bool) or not isinstance(gb, int | float) or not 0 <= gb <= 1:
-            raise RobotError(f"goal_bias must be a number in [0, 1]; got {gb!r}")
-        for name in ("step_scale", "tolerance_steps", "manifold_tolerance"):
-            _finite_positive(name, getattr(self, name))
-        mi = self.max_iterations
-        if isinstance(mi, bool) or not isinstance(mi, int) or mi < 1:
-            raise RobotError(f"max_iterations must be an integer >= 1; got {mi!r}")
-        if self.crrt_norm not in (1, 2) or isinstance(self.crrt_norm, bool):
-            raise RobotError(f"crrt_norm must be 1 or 2; got {self.crrt_norm!r}")
-        if self.backend not in BACKENDS:
-            raise RobotError(f"backend must be one of {BACKENDS}; got {self.backend!r}")
-        if self.sampling not in SAMPLINGS:
-            raise RobotError(f"sampling must be one of {SAMPLINGS}; got {self.sampling!r}")
-        if self.max_time_s is not None:
-            _finite_positive("max_time_s", self.max_time_s)
-
-    def to_json(self) -> dict[str, Any]:
-        return asdict(self)
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any] | None) -> PlannerSettings:
-        """Settings from a dict; missing keys take the defaults, unknown keys are an error."""
-        if data is not None and not isinstance(data, Mapping):
-            raise RobotError(f"planner settings are a table of their fields; got {data!r}")
-        data = dict(data or {})
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise RobotError(f"unknown planner settings {unknown}; known: {sorted(known)}")
-        return cls(**data)
 
 
 def _vec(v) -> tuple[float, ...]:

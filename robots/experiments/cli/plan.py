@@ -266,10 +266,14 @@ def register(sub) -> list:
     pr.add_argument("--planner", type=cc.planner_name, default="mRRT", metavar="NAME",
                     help=f"one of {', '.join(cc.PLANNER_NAMES)} (default mrrt)")  # fmt: skip
     pr.add_argument("--seed", type=cc.seed, default=0, help="planner seed (default 0)")
-    pr.add_argument("--max-iterations", type=cc.positive_int, default=3000, help="(3000)")
-    pr.add_argument("--goal-bias", type=cc.probability, default=0.1, help="(0.1)")
-    pr.add_argument("--tolerance-steps", type=cc.positive_float, default=1.0,
-                    help="goal tolerance in step sizes (1)")  # fmt: skip
+    from ..planner_settings import PlannerSettings as S  # the defaults' one source
+
+    pr.add_argument("--max-iterations", type=cc.positive_int, default=S.max_iterations,
+                    help=f"iteration budget (default {S.max_iterations})")  # fmt: skip
+    pr.add_argument("--goal-bias", type=cc.probability, default=S.goal_bias,
+                    help=f"probability of sampling the goal (default {S.goal_bias:g})")  # fmt: skip
+    pr.add_argument("--tolerance-steps", type=cc.positive_float, default=S.tolerance_steps,
+                    help=f"goal tolerance in step sizes (default {S.tolerance_steps:g})")  # fmt: skip
     out = pp.add_argument_group("output")
     out.add_argument(
         "-o", "--output", type=cc.output_file, help="PATH.json (mrrt execute reads it)"

@@ -47,12 +47,16 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
         f"{', '.join(without)} without) or demonstration files (default step kick backstep)",
     )
     cc.add_planner_arguments(p)
+    from ..planner_settings import PlannerSettings
+
     p.add_argument(
         "--max-iterations",
         type=cc.positive_int,
-        help="iteration budget per planning run (default 3000)",
+        help=f"iteration budget per planning run (default {PlannerSettings.max_iterations})",
     )
-    p.add_argument("--seed", type=cc.seed, default=0, help="trial i uses planner seed SEED + i")
+    p.add_argument(
+        "--seed", type=cc.seed, help="trial i uses planner seed SEED + i (default 0)"
+    )
     p.add_argument(
         "--out",
         type=cc.results_dir,
@@ -93,7 +97,9 @@ def parse(argv: list[str] | None = None):
 def _table1_config(args):
     from ..config import ExperimentConfig
 
-    kw = {"workers": args.workers, "seed": args.seed, "out": args.out, "render": not args.no_render}
+    kw = {"workers": args.workers, "out": args.out, "render": not args.no_render}
+    if args.seed is not None:
+        kw["seed"] = args.seed
     if args.quick:
         kw.update(trials=2, max_iterations=800)
     if args.trials is not None:
