@@ -1,5 +1,7 @@
-"""The experiments: the paper's Table 1 (cRRT vs mRRT on each task's robot), the trial core
-that every experiment shares, the planner registry, the model cache, the report and the CLI.
+"""The experiments: the paper's Table 1 (cRRT vs mRRT, or any registered planners, on each
+task's robot), the trial core that every experiment shares (one trial specification and one
+failure policy: :mod:`robots.experiments.trial_spec`), the planner registry, the model cache,
+the report and the CLI.
 
 Names are imported on first use (PEP 562): the CLI's parser loads none of them.
 """

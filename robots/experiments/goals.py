@@ -9,7 +9,8 @@ value is an *interpolation* target, one outside that range an *extrapolation* ta
 
 The goal configuration of a target is solved on the learned manifold
 (:func:`robots.solve_task_goal` with the task's end support, no farther from the manifold than
-mRRT accepts); cRRT and mRRT then plan from the family's common standing start to that same goal,
+mRRT accepts); each planner (``--planners``, default cRRT and mRRT) then plans from the family's
+common standing start to that same goal,
 each successful path is executed as one continuous motion (:func:`robots.sim.execute`, default
 :class:`~robots.sim.ExecutionConfig`) and its *physical* foot error at the end is measured
 against the target. A target without a goal ("unreachable: best error X mm", or "unstable") is

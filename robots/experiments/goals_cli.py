@@ -1,5 +1,6 @@
-"""`mrrt goals`: plan cRRT and mRRT to held-out task-space targets of each task's
-demonstration family, execute the paths and measure the physical foot error.
+"""`mrrt goals`: plan the chosen planners (default cRRT and mRRT) to held-out task-space
+targets of each task's demonstration family, execute the paths and measure the physical foot
+error.
 
 The experiment itself (the held-out design, the goal solver, the outputs) is described in
 :mod:`robots.experiments.goals`; this module holds its command line, which loads neither torch

@@ -1,4 +1,5 @@
-"""Run the Table 1 experiment: train (or load) each task's manifold, run the cRRT and mRRT trials
+"""Run the Table 1 experiment: train (or load) each task's manifold, run every planner's trials
+(default cRRT and mRRT)
 through the sweep runner (:mod:`robots.runner`), execute every found path as one continuous
 motion, and write the results folder as one set."""
 

@@ -112,3 +112,18 @@ def test_out_defaults(command, field):
     p, _ = _leaf(command)
     out = p.parse_args([command]).out
     assert out.parts[0] == "results" and (field is None or out == field)
+
+
+def test_planner_settings_reach_fields_of_the_planners_configs_with_the_same_choices():
+    from planners import ManifoldRRTConfig, RRTConfig
+    from planners import config as planner_config
+    from robots.experiments.planner_settings import COMPUTE_PATHS, SAMPLINGS
+
+    rrt = {f.name for f in dataclasses.fields(RRTConfig)}
+    mrrt = {f.name for f in dataclasses.fields(ManifoldRRTConfig)}
+    assert {"goal_bias", "max_iterations", "max_time_s", "norm", "step_size"} <= rrt
+    assert {"manifold_tolerance", "backend", "sampling"} <= mrrt
+    assert set(COMPUTE_PATHS) == set(planner_config.BACKENDS)
+    assert set(SAMPLINGS) == set(planner_config.SAMPLINGS)
+    s = PlannerSettings()
+    assert (s.backend, s.sampling) == (ManifoldRRTConfig.backend, ManifoldRRTConfig.sampling)
