@@ -422,6 +422,15 @@ def read_grid_file(source: str | os.PathLike) -> dict[str, Any]:
     for key in ("tasks", "planners"):
         if key in out and isinstance(out[key], str):
             out[key] = [out[key]]
+    from .cli_common import PLANNER_NAMES  # the command line's spellings (any case) too
+
+    def registered(name):
+        return PLANNER_NAMES.get(name.lower(), name) if isinstance(name, str) else name
+
+    if isinstance(out.get("planners"), list):
+        out["planners"] = [registered(p) for p in out["planners"]]
+    if "baseline" in out:
+        out["baseline"] = registered(out["baseline"])
     return out
 
 

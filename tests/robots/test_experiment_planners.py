@@ -147,3 +147,12 @@ def test_runner_flag_and_its_deprecated_old_name(command, capsys):
     assert "deprecated" not in capsys.readouterr().err
     assert p.parse_args([command, "--backend", "ray"]).runner == "ray"
     assert "--backend is deprecated; use --runner" in capsys.readouterr().err
+
+
+def test_a_grid_file_names_planners_and_baseline_in_either_spelling(tmp_path):
+    f = tmp_path / "g.toml"
+    f.write_text('tasks = ["step"]\nplanners = ["crrt", "mRRT", "mrrt-connect"]\n'
+                 'baseline = "MRRT"\n[grid]\ngoal_bias = [0.1]\n')  # fmt: skip
+    keys = sw.read_grid_file(f)
+    spec = sw.SweepSpec(**keys)
+    assert spec.planners == ("cRRT", "mRRT", "mRRT-Connect") and spec.baseline == "mRRT"
