@@ -112,3 +112,91 @@ def test_plan_and_execute_through_the_same_functions(task, tmp_path):
                 assert "violation" not in rec and setup.demo_violation is None
     finally:
         getattr(ev, "close", lambda: None)()
+
+
+def test_robot_spec_of_a_fixed_base_robot_needs_no_feet_nor_imu():
+    """The arm's MJCF as a plain :class:`robots.sim.Robot`: joints, limits and rest pose from
+    the model; no feet, no IMU; the floating base's tools refuse it by name."""
+    from robots.arm import SCENE_XML, Arm
+    from robots.exceptions import InvalidConfigurationError
+    from robots.sim import Robot, RobotSpec, RolloutEvaluator
+
+    drv = registry().driver("arm")
+    spec = RobotSpec(SCENE_XML, drv.planning_joints, max_speed=2.175, stand_key="home")
+    r = Robot(spec)
+    arm = Arm()
+    assert r.fixed_base and r.dim == 7 and r.sites is None and r.root_qpos is None
+    assert np.array_equal(r.planning_lower, arm.lower) and np.array_equal(r.stand, arm.home)
+    assert r.qpos(r.full(arm.home)).shape == (arm.model.nq,)
+    with pytest.raises(InvalidConfigurationError, match="no feet"):
+        r.place_on_foot(arm.home)
+    with pytest.raises(InvalidConfigurationError, match="fixed-base"):
+        RolloutEvaluator(r)
+    with pytest.raises(InvalidConfigurationError, match="has no \\['gyro'\\]"):
+        RobotSpec(SCENE_XML, drv.planning_joints, gyro="gyro", max_speed=1.0)
+    with pytest.raises(InvalidConfigurationError, match="needs \\['left'"):
+        RobotSpec(SCENE_XML, drv.planning_joints, root_body="base", max_speed=1.0)
+
+
+FAST_FIT = ["--n-iter", "5", "--n-restarts", "1", "--n-centres", "20", "--stride", "3"]
+
+
+def test_arm_through_the_cli_fit_plan_to_a_tool_target_and_execute(tmp_path, capsys):
+    """`mrrt fit carry`, `mrrt plan --model --target X,Y,Z` (tool IK), `mrrt execute`: the same
+    commands as the humanoid's, on the robot the demonstrations name."""
+    from robots.arm import load
+    from robots.arm.tasks import CARRY
+    from robots.experiments.cli import main
+    from robots.path_file import read_path
+
+    model, path = tmp_path / "carry.safetensors", tmp_path / "carry.json"
+    assert main(["fit", "carry", "-o", str(model), *FAST_FIT]) == 0
+    assert read_metadata(model)["extra"]["robot"] == "arm"
+    target = CARRY.plane_point(load(), (0.0, -0.17))  # the first query's goal, on the plane
+    tgt = ",".join(f"{v:.6f}" for v in target)
+    code = main(["plan", "--model", str(model), "--target", tgt, "-o", str(path),
+                 "--max-iterations", "400"])  # fmt: skip
+    out = capsys.readouterr().out
+    assert code == 0 and "solved by IK" in out and "tilt_deg" in out, out
+    planned = read_path(path)
+    assert planned.joint_names == registry().driver("arm").planning_joints
+    assert planned.stance is None and planned.target == tuple(float(v) for v in tgt.split(","))
+    assert main(["execute", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "verdict: EXECUTES" in out and "task-space error" in out and "tilt_deg max" in out
+    assert main(["execute", str(path), "--stance", "r"]) == 2  # no feet: a bad argument
+    assert "fixed-base" in capsys.readouterr().err
+
+
+def test_demos_check_of_an_arm_file_judges_every_transition(capsys):
+    from robots.experiments.cli import main
+
+    assert main(["demos", "check", "wipe"]) == 0
+    out = capsys.readouterr().out
+    assert "robot arm" in out and out.count("all valid") == 4 and "height_mm" in out
+
+
+def test_table_has_violation_rows_only_for_tasks_with_a_known_constraint():
+    """The report's violation rows: largest and mean along paths, the demonstrations' own in the
+    label, the ratio to them and the executed motion's; none for the humanoid's tasks."""
+    from robots.experiments.report import table_markdown
+
+    def rec(task, planner, vmax, vmean, ex, trial=0):
+        return {"task": task, "planner": planner, "trial": trial, "success": True,
+                "path_length": 3, "n_samples": 10, "tree_size": 5, "n_invalid": 1,
+                "smoothness": 0.01, "planning_time_s": 0.5, "executable": True,
+                "task_error_mm": 0.2, "violation": {"tilt_deg": {"max": vmax, "mean": vmean}},
+                "exec_violation": {"tilt_deg": {"max": ex, "mean": ex / 2}}}  # fmt: skip
+
+    records = [rec("carry", "cRRT", 30.0, 10.0, 25.0), rec("carry", "mRRT", 0.06, 0.01, 0.05),
+               rec("carry", "mRRT", 0.03, 0.02, 0.04, 1)]  # fmt: skip
+    setups = {"carry": {"demo_violation": {"tilt_deg": {"max": 0.005, "mean": 0.002}}}}
+    table = table_markdown(records, ("carry",), ("cRRT", "mRRT"), setups)
+    rows = {r.split(" | ")[0][2:]: r.split(" | ")[1:] for r in table.splitlines()}
+    assert rows["Largest tilt [deg] along paths (demonstrations: carry 0.005)"] == ["30", "0.06 |"]
+    assert rows["Mean tilt [deg] along paths (demonstrations: carry 0.002)"] == ["10", "0.015 |"]
+    assert rows["Largest tilt [deg] / the demonstrations' largest"] == ["6e+03", "12 |"]
+    assert rows["Largest tilt [deg] along executed motions"] == ["25", "0.05 |"]
+    for r in records:
+        del r["violation"], r["exec_violation"]
+    assert "tilt" not in table_markdown(records, ("carry",), ("cRRT", "mRRT"), setups)
