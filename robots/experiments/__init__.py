@@ -15,6 +15,7 @@ _NAMES = {
     "DEFAULT_PLANNERS": "planner_choice",
     "PlannerSettings": "trial",
     "TaskSetup": "trial",
+    "TrialSpec": "trial_spec",
     "TrialWorker": "trial",
     "prepare_task": "trial",
     "run": "table1",

@@ -156,3 +156,15 @@ def test_a_grid_file_names_planners_and_baseline_in_either_spelling(tmp_path):
     keys = sw.read_grid_file(f)
     spec = sw.SweepSpec(**keys)
     assert spec.planners == ("cRRT", "mRRT", "mRRT-Connect") and spec.baseline == "mRRT"
+
+
+@pytest.mark.slow  # about 3.5 min: trains three manifolds and runs 48 trials
+def test_table1_quick_with_four_planners_prints_four_columns_per_task(tmp_path, capsys):
+    from robots.experiments.cli import main
+
+    argv = ["table1", "--planners", "crrt", "mrrt", "crrt-connect", "mrrt-connect", "--quick",
+            "--no-render", "--out", str(tmp_path / "t1")]  # fmt: skip
+    assert main(argv) == 0
+    head = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("| Task |"))
+    cells = [c.strip() for c in head.strip("|").split("|")][1:]
+    assert cells == [f"{t} {p}" for t in ("step", "kick", "backstep") for p in FOUR]
