@@ -283,16 +283,31 @@ def render_executions(
     return made
 
 
+MEASURES = ("violation", "exec_violation")
+"""Record fields {quantity: {"max", "mean"}} that the CSV spreads over columns
+``<field>_<quantity>_<max|mean>``."""
+
+
+def _csv_row(r: dict) -> dict:
+    out = {k: v for k, v in r.items()
+           if k not in ("path", "invalid_reasons", "goal", "settings", *MEASURES)}  # fmt: skip
+    for m in MEASURES:
+        for q, d in (r.get(m) or {}).items():
+            out.update({f"{m}_{q}_{stat}": v for stat, v in d.items()})
+    return out
+
+
 def trials_csv(records: list[dict]) -> str:
-    """One row per trial: every scalar field, ``invalid_reasons`` as JSON (no path)."""
-    if not records:
-        return "task,planner,trial\n"
-    fields = [k for k in records[0] if k not in ("path", "invalid_reasons", "goal", "settings")]
+    """One row per trial: every scalar field (the columns of every record, in first-seen
+    order; empty where a record lacks one), the violation measures spread over columns,
+    ``invalid_reasons`` as JSON (no path)."""
+    rows = [_csv_row(r) for r in records]
+    fields = list(dict.fromkeys(k for row in rows for k in row))
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=fields + ["invalid_reasons"], lineterminator="\n")
     w.writeheader()
-    for r in records:
-        w.writerow({**{k: r.get(k) for k in fields},
+    for r, row in zip(records, rows, strict=True):
+        w.writerow({**{k: row.get(k) for k in fields},
                     "invalid_reasons": json.dumps(r["invalid_reasons"])})  # fmt: skip
     return buf.getvalue()
 
@@ -391,12 +406,13 @@ def _findings(records: list[dict], cfg: ExperimentConfig) -> list[str]:
             "(see benchmarks/bench_planners.py).",
         ]
     if any("executable" in r for r in records):
+        from ..registry import registry
+
+        reg = registry()
+        robots = dict.fromkeys(r.get("robot") for r in records)
         out += ["", "- Continuous execution (rows the paper does not have): every successful path "
-                "was played from a static start as one motion (`robots.sim.execute`, "
-                "`ExecutionConfig` defaults: each segment timed from the servo speed limit, no "
-                "re-placement between segments, judged over the whole motion by the evaluator's "
-                "thresholds, then a final hold). The end error is the physical swing-sole position "
-                "against where the goal configuration puts it, in the stance frame."]  # fmt: skip
+                "was played from a static start as one motion. "
+                + " ".join(reg.driver(n).execution_note for n in robots)]  # fmt: skip
         for p in cfg.planners:
             bad = [r for r in records if r["planner"] == p and r["success"] and not r["executable"]]
             if bad:
@@ -439,7 +455,7 @@ def _report_text(results, cfg, table, rel, strips) -> str:
     drivers = [reg.driver(n) for n in dict.fromkeys(
         s.get("robot") for s in results["setups"].values())]  # fmt: skip
     lines = [
-        f"# Table 1: {' versus '.join(planners)} on {' and '.join(d.description for d in drivers)}",
+        f"# Table 1 reproduction: {' versus '.join(planners)} on {' and '.join(d.description for d in drivers)}",
         "",
         f"{cfg.trials} seeded trials per task and planner; machine: {platform.processor() or platform.machine()}, "
         f"{results.get('runner', {}).get('workers', cfg.workers)} workers; total time {results['total_time_s'] / 60:.1f} min "

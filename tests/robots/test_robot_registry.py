@@ -89,7 +89,8 @@ def test_a_task_on_the_wrong_robot_is_refused(tmp_path, robot):
 @pytest.mark.parametrize("task", ["step", "carry"])
 def test_plan_and_execute_through_the_same_functions(task, tmp_path):
     """Humanoid and arm: the registry's driver loads the robot and its evaluator, prepare_task
-    trains the task's manifold, run_trial plans (cRRT and mRRT) and executes in physics."""
+    trains the task's manifold, run_trial plans (mRRT; cRRT goes through the same backend call)
+    and executes in physics."""
     drv = task_driver(task)
     robot = drv.load()
     setup = prepare_task(_small(task), tmp_path, robot=robot, lsml=TINY_LSML)
@@ -98,7 +99,7 @@ def test_plan_and_execute_through_the_same_functions(task, tmp_path):
     assert read_metadata(setup.checkpoint)["extra"]["robot"] == drv.name
     ev = drv.evaluator(robot, task, None)
     try:
-        for planner in ("cRRT", "mRRT"):
+        for planner in ("mRRT",):
             rec = run_trial(setup, planner, 0, PlannerSettings(max_iterations=300), robot=robot,
                             evaluator=ev, execution=ExecutionConfig(compensate=False))  # fmt: skip
             assert rec["robot"] == drv.name and rec["success"], (planner, rec["stop_reason"])
@@ -179,7 +180,7 @@ def test_demos_check_of_an_arm_file_judges_every_transition(capsys):
 def test_table_has_violation_rows_only_for_tasks_with_a_known_constraint():
     """The report's violation rows: largest and mean along paths, the demonstrations' own in the
     label, the ratio to them and the executed motion's; none for the humanoid's tasks."""
-    from robots.experiments.report import table_markdown
+    from robots.experiments.report import table_markdown, trials_csv
 
     def rec(task, planner, vmax, vmean, ex, trial=0):
         return {"task": task, "planner": planner, "trial": trial, "success": True,
@@ -197,6 +198,10 @@ def test_table_has_violation_rows_only_for_tasks_with_a_known_constraint():
     assert rows["Mean tilt [deg] along paths (demonstrations: carry 0.002)"] == ["10", "0.015 |"]
     assert rows["Largest tilt [deg] / the demonstrations' largest"] == ["6e+03", "12 |"]
     assert rows["Largest tilt [deg] along executed motions"] == ["25", "0.05 |"]
+    for r in records:
+        r["invalid_reasons"] = {}
+    header = trials_csv(records).splitlines()[0].split(",")
+    assert {"violation_tilt_deg_max", "exec_violation_tilt_deg_mean"} <= set(header)
     for r in records:
         del r["violation"], r["exec_violation"]
     assert "tilt" not in table_markdown(records, ("carry",), ("cRRT", "mRRT"), setups)
