@@ -1,5 +1,7 @@
-"""The experiments: the paper's Table 1 (cRRT vs mRRT on each task's robot), the trial core
-that every experiment shares, the planner registry, the model cache, the report and the CLI.
+"""The experiments: the paper's Table 1 (cRRT vs mRRT, or any registered planners, on each
+task's robot), the trial core that every experiment shares (one trial specification and one
+failure policy: :mod:`robots.experiments.trial_spec`), the planner registry, the model cache,
+the report and the CLI.
 
 Names are imported on first use (PEP 562): the CLI's parser loads none of them.
 """
@@ -9,9 +11,11 @@ from torchmanifold._lazy import lazy_namespace
 _NAMES = {
     "ExperimentConfig": "config",
     "PAPER_TABLE1": "config",
-    "PLANNERS": "backends",
+    "PLANNERS": "planner_registry",
+    "DEFAULT_PLANNERS": "planner_choice",
     "PlannerSettings": "trial",
     "TaskSetup": "trial",
+    "TrialSpec": "trial_spec",
     "TrialWorker": "trial",
     "prepare_task": "trial",
     "run": "table1",

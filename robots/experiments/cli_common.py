@@ -24,8 +24,8 @@ PLANNER_NAMES = MappingProxyType(
         "ompl-bitrrt": "OMPL-BiTRRT",
     }
 )
-"""The command line's spellings of the registered planners (``backends.PLANNERS``; a test keeps
-the two in sync, so that the parser needs no planner import)."""
+"""The command line's spellings of the registered planners (``planner_registry.PLANNERS``; a
+test keeps the two in sync, so that the parser needs no planner import)."""
 
 
 def planner_name(text: str) -> str:
@@ -36,6 +36,32 @@ def planner_name(text: str) -> str:
             f"unknown planner {text!r}; choose among {', '.join(PLANNER_NAMES)}"
         )
     return name
+
+
+def cli_spelling(name: str) -> str:
+    """A registered planner's command-line spelling ("cRRT" -> "crrt")."""
+    return next((k for k, v in PLANNER_NAMES.items() if v == name), name)
+
+
+def add_planner_arguments(p: argparse.ArgumentParser) -> None:
+    """Add ``--planners NAME...`` and ``--baseline NAME`` (Table 1, goals and sweep)."""
+    from .planner_choice import DEFAULT_PLANNERS
+
+    default = " ".join(cli_spelling(n) for n in DEFAULT_PLANNERS)
+    p.add_argument(
+        "--planners",
+        nargs="+",
+        type=planner_name,
+        metavar="NAME",
+        help=f"planners to compare, in column order ({', '.join(PLANNER_NAMES)}; any case; "
+        f"default {default})",
+    )
+    p.add_argument(
+        "--baseline",
+        type=planner_name,
+        metavar="NAME",
+        help="the planner the ratios are taken against, one of --planners (default: the first)",
+    )
 
 
 def positive_int(text: str) -> int:
@@ -91,15 +117,44 @@ def existing_file(text: str) -> Path:
     return p
 
 
+RUNNERS = ("local", "ray")
+"""The runners of ``--runner`` (:class:`robots.runner.RunnerConfig`'s ``backend``)."""
+
+
+class _DeprecatedAlias(argparse.Action):
+    """An old spelling of a flag: stores into the new flag's dest and says so on stderr."""
+
+    def __init__(self, option_strings, dest, new: str = "", **kw) -> None:
+        self.new = new
+        super().__init__(option_strings, dest, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        import sys
+
+        print(f"{parser.prog}: warning: {option_string} is deprecated; use {self.new}",
+              file=sys.stderr)  # fmt: skip
+        setattr(namespace, self.dest, values)
+
+
 def add_runner_arguments(p: argparse.ArgumentParser, default_workers: int | None = None) -> None:
-    """Add ``--backend``, ``--workers``, ``--address`` and ``--resume`` to a subcommand."""
+    """Add ``--runner`` (``--backend``, its deprecated old name), ``--workers``, ``--address``
+    and ``--resume`` to a subcommand."""
     g = p.add_argument_group("execution of the trials")
     g.add_argument(
-        "--backend",
-        choices=("local", "ray"),
+        "--runner",
+        choices=RUNNERS,
         default="local",
         help="local: a process pool on this machine (default); ray: Ray actors "
         "(pip install 'manifold-rrt[distributed]')",
+    )
+    g.add_argument(
+        "--backend",
+        dest="runner",
+        choices=RUNNERS,
+        action=_DeprecatedAlias,
+        new="--runner",
+        metavar="{local,ray}",
+        help="deprecated name of --runner",
     )
     g.add_argument(
         "--workers",
@@ -110,7 +165,7 @@ def add_runner_arguments(p: argparse.ArgumentParser, default_workers: int | None
     g.add_argument(
         "--address",
         default=None,
-        help="Ray cluster address ('auto' or host:port); without it --backend ray starts a "
+        help="Ray cluster address ('auto' or host:port); without it --runner ray starts a "
         "local Ray instance",
     )
     g.add_argument(
@@ -148,10 +203,10 @@ def runner_config(args: argparse.Namespace, records_path: Path, sweep: str | Non
     """The :class:`robots.runner.RunnerConfig` of parsed runner flags."""
     from ..runner import RunnerConfig
 
-    if args.address is not None and args.backend != "ray":
-        raise argparse.ArgumentTypeError("--address needs --backend ray")
+    if args.address is not None and args.runner != "ray":
+        raise argparse.ArgumentTypeError("--address needs --runner ray")
     return RunnerConfig(
-        backend=args.backend,
+        backend=args.runner,
         workers=args.workers,
         address=args.address,
         records_path=records_path,

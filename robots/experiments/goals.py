@@ -9,7 +9,8 @@ value is an *interpolation* target, one outside that range an *extrapolation* ta
 
 The goal configuration of a target is solved on the learned manifold
 (:func:`robots.solve_task_goal` with the task's end support, no farther from the manifold than
-mRRT accepts); cRRT and mRRT then plan from the family's common standing start to that same goal,
+mRRT accepts); each planner (``--planners``, default cRRT and mRRT) then plans from the family's
+common standing start to that same goal,
 each successful path is executed as one continuous motion (:func:`robots.sim.execute`, default
 :class:`~robots.sim.ExecutionConfig`) and its *physical* foot error at the end is measured
 against the target. A target without a goal ("unreachable: best error X mm", or "unstable") is
@@ -64,6 +65,7 @@ from .goals_cli import (  # noqa: F401  (add_arguments, holdout_arg: the CLI's, 
     family_split,
     holdout_arg,
 )
+from .planner_choice import DEFAULT_PLANNERS, check_planners
 from .trial import (
     PlannerSettings,
     TaskSetup,
@@ -73,7 +75,6 @@ from .trial import (
     task_driver,
 )
 
-PLANNERS = ("cRRT", "mRRT")
 KINDS = ("interpolation", "extrapolation", "lateral")
 
 COLUMNS = (
@@ -98,7 +99,9 @@ class GoalsConfig:
         leave_one_out: each held-out value gets its own manifold, trained on every other
             family member (default); False: a task's held-out values are held out together.
         settings: planner settings, the same for every task and target.
-        planners: planner names in the registry.
+        planners: planner names in the registry, in the tables' and plot's order.
+        baseline: the planner the others' sample counts are compared with (one of
+            ``planners``; None: the first).
         execution: the continuous execution's timing settings (fields of
             :class:`~robots.sim.ExecutionConfig` as a dict; ``{}``: defaults).
         solver: the goal solver's settings; default ``TaskGoalConfig.for_mrrt`` of
@@ -115,7 +118,8 @@ class GoalsConfig:
     holdout: Mapping[str, tuple[float, ...]] = field(default_factory=lambda: dict(HOLDOUT))
     leave_one_out: bool = True
     settings: PlannerSettings = field(default_factory=PlannerSettings)
-    planners: tuple[str, ...] = PLANNERS
+    planners: tuple[str, ...] = DEFAULT_PLANNERS
+    baseline: str | None = None
     execution: Mapping[str, Any] = field(default_factory=dict)
     solver: TaskGoalConfig | None = None
     bound_margin: float = 0.5
@@ -142,10 +146,10 @@ class GoalsConfig:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise RobotError(f"seed must be an integer >= 0; got {self.seed!r}")
         from ..runner import check_job_count
-        from .backends import get
 
-        for p in self.planners:
-            get(p)
+        planners, baseline = check_planners(self.planners, self.baseline)
+        object.__setattr__(self, "planners", planners)
+        object.__setattr__(self, "baseline", baseline)
         n_targets = sum(len(self.held_out(t)) for t in self.tasks)
         check_job_count(
             n_targets * len(self.planners) * self.trials,
@@ -310,27 +314,22 @@ def _job_id(t: Target, planner: str, trial: int) -> str:
 def build_jobs(cfg: GoalsConfig, plan: Sequence[dict]):
     """The runner's jobs: every task x target with a goal x planner x trial."""
     from ..runner import Job
+    from .trial_spec import TrialSpec
 
     jobs = []
-    settings = cfg.settings.to_json()
+    execution = execution_config(cfg.execution)
     for item in plan:
-        setup = item["setup"].job_json()
         for t, g in zip(item["targets"], item["goals"], strict=True):
             if g["status"] != "ok":
                 continue
             for planner in cfg.planners:
                 for trial in range(cfg.trials):
-                    params = {
-                        "setup": setup,
-                        "planner": planner,
-                        "seed": cfg.seed + trial,
-                        "settings": settings,
-                        "goal": g["q"],
-                        "target": list(t.position),
-                        "execution": dict(cfg.execution),
-                        "labels": {"target": t.label, "kind": t.kind, "trial": trial},
-                    }
-                    jobs.append(Job(_job_id(t, planner, trial), params))
+                    spec = TrialSpec(
+                        item["setup"], planner, cfg.seed + trial, cfg.settings,
+                        goal=g["q"], target=t.position, execution=execution,
+                        labels={"target": t.label, "kind": t.kind, "trial": trial},
+                    )  # fmt: skip
+                    jobs.append(Job(_job_id(t, planner, trial), spec.to_json()))
     return jobs
 
 
@@ -424,20 +423,37 @@ def _num(v, nd=1) -> str:
     return "–" if v is None else f"{v:.{nd}f}"
 
 
+def _mean_samples(rows, task: str, kind: str, planner: str) -> float | None:
+    """The mean sample count of a planner's trials that ran (a goal, no failure), or None."""
+    ran = [
+        r["n_samples"]
+        for r in rows
+        if (r["task"], r["kind"], r["planner"]) == (task, kind, planner)
+        and r["goal_status"] == "ok"
+        and not str(r["exec_reason"] or "").startswith("trial failed")
+    ]
+    return float(np.mean(ran)) if ran else None
+
+
 def report_markdown(cfg: GoalsConfig, plan, summary, rows, times: Mapping[str, float]) -> str:
-    """The report: design, per-target goal status, and per kind and planner the rates."""
+    """The report: design, per-target goal status, and per kind and planner the rates (and
+    the mean samples against the baseline planner's)."""
+    from .planner_choice import check_records_planners
+
+    check_records_planners(rows, cfg.planners, "the goals report")
     lines = [
         "# Generalisation to held-out goals (`mrrt goals`)",
         "",
-        f"Tasks {', '.join(cfg.tasks)}; {cfg.trials} trials per target and planner "
+        f"Tasks {', '.join(cfg.tasks)}; planners {', '.join(cfg.planners)} (baseline "
+        f"{cfg.baseline}); {cfg.trials} trials per target and planner "
         f"(seeds {cfg.seed}..{cfg.seed + cfg.trials - 1}); planner settings "
         f"`{json.dumps(cfg.settings.to_json())}`; execution `{json.dumps(dict(cfg.execution))}` "
         "(empty: ExecutionConfig defaults).",
         "",
         "Each task's manifold is trained on its demonstration family minus the held-out values; "
         "a held-out demonstration's final swing-sole position (stance frame, kinematics) is the "
-        "target; the goal configuration is solved on the learned manifold and given to both "
-        "planners; every found path is executed as one continuous motion and the physical "
+        "target; the goal configuration is solved on the learned manifold and given to every "
+        "planner; every found path is executed as one continuous motion and the physical "
         "foot error at its end is measured. `executable` = the continuous execution passed "
         "start to goal (with the task's end support); the error medians are over the "
         "executable trials.",
@@ -475,11 +491,13 @@ def report_markdown(cfg: GoalsConfig, plan, summary, rows, times: Mapping[str, f
         "",
         "## Per task and kind",
         "",
-        "| task | kind | planner | success | executable | median error [mm] |",
-        "|---|---|---|---|---|---|",
+        f"| task | kind | planner | success | executable | median error [mm] "
+        f"| mean samples | samples / {cfg.baseline}'s |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for task in cfg.tasks:
         for kind in KINDS:
+            base = _mean_samples(rows, task, kind, cfg.baseline)
             for planner in cfg.planners:
                 rs = [
                     r for r in rows if (r["task"], r["kind"], r["planner"]) == (task, kind, planner)
@@ -488,10 +506,13 @@ def report_markdown(cfg: GoalsConfig, plan, summary, rows, times: Mapping[str, f
                     continue
                 ok = [r["task_error_mm"] for r in rs if r["executable"]]
                 ok = [e for e in ok if e is not None]
+                mean = _mean_samples(rows, task, kind, planner)
+                ratio = None if mean is None or not base else mean / base
                 lines.append(
                     f"| {task} | {kind} | {planner} | {sum(bool(r['success']) for r in rs)}/"
                     f"{len(rs)} | {sum(bool(r['executable']) for r in rs)}/{len(rs)} | "
-                    f"{_num(float(np.median(ok)) if ok else None)} |"
+                    f"{_num(float(np.median(ok)) if ok else None)} | {_num(mean)} | "
+                    f"{_num(ratio, 2)} |"
                 )
     lines += [
         "",
@@ -526,7 +547,7 @@ def plot(summary: Sequence[Mapping], cfg: GoalsConfig, path, rows: Sequence[Mapp
                 [np.nan if s["median_error_mm"] is None else s["median_error_mm"] for s in ss],
             )
             interp = np.array([s["kind"] == "interpolation" for s in ss], bool)
-            jitter = 0.15 * (k - 0.5)  # planners side by side
+            jitter = 0.15 * (k - (len(cfg.planners) - 1) / 2)  # planners side by side
             for ax, y in zip(row, ys, strict=True):
                 y = np.asarray(y, float)
                 ax.plot(x + jitter, y, "-", color=c, label=planner)
@@ -635,6 +656,7 @@ def run(cfg: GoalsConfig, out, runner) -> dict:
         {
             "config": {
                 "tasks": list(cfg.tasks), "trials": cfg.trials, "seed": cfg.seed,
+                "planners": list(cfg.planners), "baseline": cfg.baseline,
                 "holdout": {t: list(cfg.held_out(t)) for t in cfg.tasks},
                 "leave_one_out": cfg.leave_one_out,
                 "settings": cfg.settings.to_json(), "execution": dict(cfg.execution),
@@ -669,13 +691,13 @@ def run(cfg: GoalsConfig, out, runner) -> dict:
 
 def config_from_args(args: argparse.Namespace) -> GoalsConfig:
     """The :class:`GoalsConfig` of parsed flags."""
-    kw: dict[str, Any] = {"seed": args.seed}
+    kw: dict[str, Any] = {} if args.seed is None else {"seed": args.seed}
     settings = PlannerSettings()
     if args.quick:
         kw.update(trials=2, holdout=dict(QUICK_HOLDOUT), lateral=QUICK_LATERAL)
+        settings = replace(settings, max_iterations=1000)
     if args.no_lateral:
         kw["lateral"] = ()
-        settings = replace(settings, max_iterations=1000)
     if args.max_iterations is not None:
         settings = replace(settings, max_iterations=args.max_iterations)
     if args.trials is not None:
@@ -686,14 +708,18 @@ def config_from_args(args: argparse.Namespace) -> GoalsConfig:
         kw["leave_one_out"] = False
     if args.holdout:
         kw["holdout"] = {**kw.get("holdout", HOLDOUT), **dict(args.holdout)}
+    if args.planners:
+        kw["planners"] = tuple(args.planners)
+    if args.baseline is not None:
+        kw["baseline"] = args.baseline
     return GoalsConfig(settings=settings, **kw)
 
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="mrrt goals",
-        description="Plan cRRT and mRRT to held-out task-space targets of each task's "
-        "demonstration family; execute and measure the physical foot error.",
+        description="Plan the planners (default cRRT and mRRT) to held-out task-space targets "
+        "of each task's demonstration family; execute and measure the physical foot error.",
     )
     add_arguments(p)
     return p
@@ -719,7 +745,7 @@ def main(args: argparse.Namespace | Sequence[str] | None = None) -> int:
     runner = cli_common.runner_config(args, out.records_path)
     print(
         f"goals: tasks {', '.join(cfg.tasks)}; {cfg.trials} trials per target and planner; "
-        f"{args.workers} {args.backend} workers -> {out.out}",
+        f"{args.workers} {args.runner} workers -> {out.out}",
         file=sys.stderr,
     )
     with out:

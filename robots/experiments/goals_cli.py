@@ -1,5 +1,6 @@
-"""`mrrt goals`: plan cRRT and mRRT to held-out task-space targets of each task's
-demonstration family, execute the paths and measure the physical foot error.
+"""`mrrt goals`: plan the chosen planners (default cRRT and mRRT) to held-out task-space
+targets of each task's demonstration family, execute the paths and measure the physical foot
+error.
 
 The experiment itself (the held-out design, the goal solver, the outputs) is described in
 :mod:`robots.experiments.goals`; this module holds its command line, which loads neither torch
@@ -103,12 +104,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--tasks", nargs="+", choices=TASKS, help="tasks (default all three)")
     p.add_argument(
-        "--trials", type=cli_common.positive_int, help="trials per target and planner (10)"
+        "--trials",
+        type=cli_common.positive_int,
+        help="trials per target and planner (default 10)",
     )
+    from .planner_settings import PlannerSettings
+
     p.add_argument(
         "--max-iterations",
         type=cli_common.positive_int,
-        help="iteration budget per planning run (default 3000; --quick 1000)",
+        help="iteration budget per planning run "
+        f"(default {PlannerSettings.max_iterations}; --quick 1000)",
     )
     p.add_argument(
         "--holdout",
@@ -131,8 +137,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="hold a task's values out of one training set (default: leave one out)",
     )
+    cli_common.add_planner_arguments(p)
     p.add_argument(
-        "--seed", type=cli_common.seed, default=0, help="trial i uses planner seed SEED + i"
+        "--seed", type=cli_common.seed, help="trial i uses planner seed SEED + i (default 0)"
     )
     p.add_argument(
         "--out", type=cli_common.results_dir, default=Path("results/goals"),

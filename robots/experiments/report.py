@@ -12,9 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .config import METRIC_LABELS, PAPER_TABLE1, ExperimentConfig
-
-PLANNERS = ("cRRT", "mRRT")
-"""The default planners of the report, in column order; the first is the ratios' baseline."""
+from .planner_choice import DEFAULT_PLANNERS, check_records_planners
 
 PAPER_COLUMN = {"cRRT": 0, "mRRT": 1}
 """Each planner the paper has -> its column in :data:`robots.experiments.config.PAPER_TABLE1`
@@ -122,8 +120,9 @@ TIME_ROW = "Planning time [s]"
 def table_markdown(
     records: list[dict],
     tasks: tuple[str, ...],
-    planners: tuple[str, ...] = PLANNERS,
+    planners: tuple[str, ...] = DEFAULT_PLANNERS,
     setups: dict | None = None,
+    failures: list[dict] | tuple = (),
 ) -> str:
     """The layout of seed Table 1, one column per task and planner (in ``planners``' order):
     our mean +- std over successful trials, the paper's value in brackets where the paper has
@@ -134,8 +133,13 @@ def table_markdown(
     physical end error of the swing foot over every found path, whether or not its execution
     passed [mm] (rows the paper does not have; shown when the records carry an execution); the
     known-constraint violation rows (:func:`violation_rows`; ``setups``: the results' setups as
-    JSON, for the demonstrations' own); and the mean planning time.
+    JSON, for the demonstrations' own); and the mean planning time. ``failures``: trials whose
+    worker raised (``{"task", "planner", ...}``), counted in the successful-trials row.
+
+    Raises:
+        RobotError: a record of a planner not in ``planners`` (it would vanish from the table).
     """
+    check_records_planners(records, planners, "the table")
     head = "| Task | " + " | ".join(f"{t} {p}" for t in tasks for p in planners) + " |"
     lines = [head, "|---|" + "---|" * (len(planners) * len(tasks))]
     for metric, label in METRIC_LABELS.items():
@@ -151,7 +155,9 @@ def table_markdown(
     for t in tasks:
         for p in planners:
             rs = [r for r in records if r["task"] == t and r["planner"] == p]
-            succ.append(f"{sum(r['success'] for r in rs)}/{len(rs)}")
+            nf = sum(f["task"] == t and f["planner"] == p for f in failures)
+            failed = f" ({nf} failed)" if nf else ""
+            succ.append(f"{sum(r['success'] for r in rs)}/{len(rs) + nf}{failed}")
             execd.append(f"{sum(bool(r.get('executable')) for r in rs)}/{len(rs)}")
             e = [r["task_error_mm"] for r in rs if r.get("task_error_mm") is not None]
             err.append("n/a" if not e else f"{np.median(e):.1f}")
@@ -196,7 +202,10 @@ def relative_changes(
 
 
 def bar_chart(
-    records: list[dict], tasks: tuple[str, ...], path: Path, planners: tuple[str, ...] = PLANNERS
+    records: list[dict],
+    tasks: tuple[str, ...],
+    path: Path,
+    planners: tuple[str, ...] = DEFAULT_PLANNERS,
 ) -> None:
     """Grouped bars (mean, std error bars) per metric and planner, the paper's values as black
     ticks where it has them."""
@@ -322,9 +331,10 @@ def write_set(results: dict, cfg: ExperimentConfig, rs, t0: float | None = None)
     tasks = tuple(results["setups"])
     rs.write_text("trials.csv", trials_csv(records))
     planners = cfg.planners
-    table = table_markdown(records, tasks, planners, results["setups"])
+    failures = results.get("failures") or []
+    table = table_markdown(records, tasks, planners, results["setups"], failures)
     rs.write_text("table1.md", table + "\n")
-    rel = {p: relative_changes(records, tasks, planners[0], p) for p in planners[1:]}
+    rel = {p: relative_changes(records, tasks, cfg.baseline, p) for p in planners if p != cfg.baseline}
     bar_chart(records, tasks, rs.path("bars.png"), planners)
     strips = (
         render_executions(records, tasks, cfg, results["setups"], rs.path) if cfg.render else {}
@@ -435,10 +445,10 @@ def numerics_line(results: dict) -> str:
 
 
 def _report_text(results, cfg, table, rel, strips) -> str:
-    """The report; ``rel`` holds :func:`relative_changes` of each planner after the first
-    (the baseline) against it."""
+    """The report; ``rel`` holds :func:`relative_changes` of each planner but the baseline
+    (``cfg.baseline``) against it."""
     records, planners = results["records"], cfg.planners
-    base = planners[0]
+    base = cfg.baseline
     from ..registry import registry
 
     reg = registry()
@@ -479,6 +489,14 @@ def _report_text(results, cfg, table, rel, strips) -> str:
             + paper_note,
             "",
         ]
+    failures = results.get("failures") or []
+    if failures:
+        lines += [f"## Failed trials ({len(failures)}: their worker raised; counted in the "
+                  "successful-trials row, in no mean)", ""]  # fmt: skip
+        for f in failures:
+            last = (f["error"] or "failed").strip().splitlines()[-1][:200]
+            lines.append(f"- {f['task']} {f['planner']} trial {f['trial']}: {last}")
+        lines.append("")
     lines += _findings(records, cfg)
     for p, r in rel.items():
         lines += [""] + ([f"{p} versus {base}:", ""] if len(rel) > 1 else [])

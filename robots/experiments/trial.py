@@ -17,7 +17,7 @@ import math
 import os
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -32,80 +32,14 @@ from ..exceptions import RobotError
 from ..registry import RobotDriver, registry
 from ..runner import Job, Worker
 from ..sim import EndSupport, ExecutionConfig, RolloutConfig, swing_position
-from ..task_goals import MRRT_MANIFOLD_TOLERANCE
-from . import backends
+from . import planner_registry
 from .cache import load_or_train
-
-SAMPLINGS = ("box", "manifold")
-BACKENDS = ("torch", "compiled", "auto")
+from .planner_settings import BACKENDS, SAMPLINGS, PlannerSettings  # noqa: F401  (re-exported)
 
 
 def _finite_positive(name: str, v: Any) -> None:
     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
         raise RobotError(f"{name} must be a finite number > 0; got {v!r}")
-
-
-@dataclass(frozen=True)
-class PlannerSettings:
-    """What a sweep varies; the defaults are Table 1's (the same for every task).
-
-    Attributes:
-        goal_bias: probability of sampling the goal (0.1 in the paper), in [0, 1].
-        step_scale: the expansion step is ``dx = step_scale * setup.step_size``, the task's
-            neighbour step size (:func:`planners.neighbour_step_size`) scaled.
-        max_iterations: iteration budget of every planning run.
-        tolerance_steps: goal tolerance in steps: ``tolerance = tolerance_steps * dx`` (1: the
-            goal is one step away) [configuration units].
-        crrt_norm: norm of cRRT's metric, 1 or 2; 2 makes a cRRT step of dx as long as mRRT's
-            geodesic step of dx (the paper's L1 metric is norm=1).
-        manifold_tolerance: mRRT's start and goal must lie within this distance of the learned
-            manifold [rad].
-        backend: mRRT's manifold computation: "auto" (compiled where available), "torch",
-            "compiled".
-        sampling: mRRT's random points: "box" (seed Algorithm 2) or "manifold" (opt-in).
-        max_time_s: wall-time budget of one planning run [s], or None (no budget).
-    """
-
-    goal_bias: float = 0.1
-    step_scale: float = 1.0
-    max_iterations: int = 3000
-    tolerance_steps: float = 1.0
-    crrt_norm: int = 2
-    manifold_tolerance: float = MRRT_MANIFOLD_TOLERANCE
-    backend: str = "auto"
-    sampling: str = "box"
-    max_time_s: float | None = None
-
-    def __post_init__(self) -> None:
-        gb = self.goal_bias
-        if isinstance(gb, bool) or not isinstance(gb, int | float) or not 0 <= gb <= 1:
-            raise RobotError(f"goal_bias must be a number in [0, 1]; got {gb!r}")
-        for name in ("step_scale", "tolerance_steps", "manifold_tolerance"):
-            _finite_positive(name, getattr(self, name))
-        mi = self.max_iterations
-        if isinstance(mi, bool) or not isinstance(mi, int) or mi < 1:
-            raise RobotError(f"max_iterations must be an integer >= 1; got {mi!r}")
-        if self.crrt_norm not in (1, 2) or isinstance(self.crrt_norm, bool):
-            raise RobotError(f"crrt_norm must be 1 or 2; got {self.crrt_norm!r}")
-        if self.backend not in BACKENDS:
-            raise RobotError(f"backend must be one of {BACKENDS}; got {self.backend!r}")
-        if self.sampling not in SAMPLINGS:
-            raise RobotError(f"sampling must be one of {SAMPLINGS}; got {self.sampling!r}")
-        if self.max_time_s is not None:
-            _finite_positive("max_time_s", self.max_time_s)
-
-    def to_json(self) -> dict[str, Any]:
-        return asdict(self)
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any] | None) -> PlannerSettings:
-        """Settings from a dict; missing keys take the defaults, unknown keys are an error."""
-        data = dict(data or {})
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise RobotError(f"unknown planner settings {unknown}; known: {sorted(known)}")
-        return cls(**data)
 
 
 def _vec(v) -> tuple[float, ...]:
@@ -190,8 +124,30 @@ class TaskSetup:
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> TaskSetup:
+        """A setup from :meth:`to_json`'s form (also the older forms this project wrote: the
+        keys in :data:`LEGACY_SETUP_KEYS` are read and ignored).
+
+        Raises:
+            RobotError: not a table, an unknown key or a missing one, named (as
+                :meth:`PlannerSettings.from_json` does).
+        """
+        if not isinstance(data, Mapping):
+            raise RobotError(f"a task setup is a table of its fields; got {data!r}")
         known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known - set(LEGACY_SETUP_KEYS))
+        if unknown:
+            raise RobotError(f"unknown task setup key(s) {unknown}; known: {sorted(known)}")
+        required = [f.name for f in fields(cls) if f.default is MISSING
+                    and f.default_factory is MISSING]  # fmt: skip
+        missing = [k for k in required if k not in data]
+        if missing:
+            raise RobotError(f"task setup: missing key(s) {missing}")
         return cls(**{k: v for k, v in data.items() if k in known})
+
+
+LEGACY_SETUP_KEYS = ("tolerance",)
+"""Keys of task setups written by earlier versions, read and ignored: ``tolerance`` (now
+``tolerance_steps * step_size`` from the planner settings)."""
 
 
 def _source(task: Task | str | os.PathLike) -> str | None:
@@ -450,7 +406,7 @@ def run_trial(
         RobotError: an unknown planner, a bad seed or goal.
     """
     settings = settings or PlannerSettings()
-    backend = backends.get(planner)  # a typo fails before any work
+    plan = planner_registry.get(planner)  # a typo fails before any work
     drv = registry().driver(setup.robot)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
         raise RobotError(f"seed must be an integer in [0, 2**63); got {seed!r}")
@@ -466,7 +422,7 @@ def run_trial(
         t(setup.upper),
         names=tuple(robot.planning_joints),
     )
-    result = backend(problem, evaluator, setup, settings, seed, {} if models is None else models)
+    result = plan(problem, evaluator, setup, settings, seed, {} if models is None else models)
     m = result.metrics
     rec = {
         "task": setup.task,
@@ -561,12 +517,10 @@ class TrialWorker(Worker):
     its driver). It sets torch to 1 thread; each job's robot (its setup's) is loaded on first
     use, once per worker.
 
-    ``run(job)``: ``job.params`` = ``{"setup": TaskSetup.to_json(), "planner": str,
-    "seed": int, "settings": dict (PlannerSettings fields; missing = defaults)}`` and
-    optionally ``"goal"`` (a configuration), ``"target"`` ((3,) [m]), ``"execution"``
-    (ExecutionConfig fields as a dict; null or missing = no execution; ``{}`` = defaults),
-    ``"rollout"`` (overrides the context's for this job) and ``"labels"`` (a dict copied
-    into the record first, e.g. ``{"trial": 3}``). Returns :func:`run_trial`'s record.
+    ``run(job)``: ``job.params`` is a :class:`~robots.experiments.trial_spec.TrialSpec`'s
+    JSON (read strictly: an unknown key or a bad value fails the job with its name); its
+    ``rollout`` overrides the context's for this job, its ``labels`` are copied into the
+    record first. Returns :func:`run_trial`'s record.
     One evaluator is built per robot, task and distinct rollout config, one model per
     checkpoint.
     """
@@ -594,23 +548,24 @@ class TrialWorker(Worker):
         return self.evaluators[key]
 
     def run(self, job: Job) -> dict[str, Any]:
-        p = job.params
-        rollout = self.default_rollout if p.get("rollout") is None else p["rollout"]
-        execution = p.get("execution")
-        setup = TaskSetup.from_json(p["setup"])
+        from .trial_spec import TrialSpec
+
+        spec = TrialSpec.from_json(job.params)  # strict: a bad key or value is named
+        setup = spec.setup
+        rollout = self.default_rollout if spec.rollout is None else spec.rollout
         rec = run_trial(
             setup,
-            p["planner"],
-            int(p["seed"]),
-            PlannerSettings.from_json(p.get("settings")),
+            spec.planner,
+            spec.seed,
+            spec.settings,
             robot=self.robot(setup.robot),
             evaluator=self.evaluator(setup.robot, setup.task, rollout),
             models=self.models,
-            goal=p.get("goal"),
-            execution=None if execution is None else execution_config(execution),
-            target=p.get("target"),
+            goal=spec.goal,
+            execution=spec.execution,
+            target=spec.target,
         )
-        return {**dict(p.get("labels") or {}), **rec}
+        return {**spec.labels, **rec}
 
     def close(self) -> None:
         for ev in self.evaluators.values():

@@ -54,20 +54,17 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
         f"{', '.join(without)} without; other robots' tasks, {on_others}; each planned on "
         "its robot) or demonstration files (default step kick backstep)",
     )
-    p.add_argument(
-        "--planners",
-        nargs="+",
-        type=cc.planner_name,
-        metavar="NAME",
-        help=f"planners to compare, one column each, the first the ratios' baseline "
-        f"({', '.join(cc.PLANNER_NAMES)}; default crrt mrrt)",
-    )
+    cc.add_planner_arguments(p)
+    from ..planner_settings import PlannerSettings
+
     p.add_argument(
         "--max-iterations",
         type=cc.positive_int,
-        help="iteration budget per planning run (default 3000)",
+        help=f"iteration budget per planning run (default {PlannerSettings.max_iterations})",
     )
-    p.add_argument("--seed", type=cc.seed, default=0, help="trial i uses planner seed SEED + i")
+    p.add_argument(
+        "--seed", type=cc.seed, help="trial i uses planner seed SEED + i (default 0)"
+    )
     p.add_argument(
         "--out",
         type=cc.results_dir,
@@ -79,9 +76,9 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _table1_check(args) -> None:
-    if args.address is not None and args.backend != "ray":
-        raise UsageError("--address needs --backend ray")
-    if args.backend == "ray":
+    if args.address is not None and args.runner != "ray":
+        raise UsageError("--address needs --runner ray")
+    if args.runner == "ray":
         from ...runner import BackendUnavailableError, import_ray
 
         try:
@@ -108,7 +105,9 @@ def parse(argv: list[str] | None = None):
 def _table1_config(args):
     from ..config import ExperimentConfig
 
-    kw = {"workers": args.workers, "seed": args.seed, "out": args.out, "render": not args.no_render}
+    kw = {"workers": args.workers, "out": args.out, "render": not args.no_render}
+    if args.seed is not None:
+        kw["seed"] = args.seed
     if args.quick:
         kw.update(trials=2, max_iterations=800)
     if args.trials is not None:
@@ -119,6 +118,8 @@ def _table1_config(args):
         kw["tasks"] = tuple(args.tasks)
     if args.planners:
         kw["planners"] = tuple(args.planners)
+    if args.baseline is not None:
+        kw["baseline"] = args.baseline
     return ExperimentConfig(**kw)
 
 
@@ -130,12 +131,12 @@ def _table1(args) -> int:
     _table1_check(args)
     try:
         cfg = _table1_config(args)
-        runner = RunnerConfig(backend=args.backend, workers=args.workers, address=args.address)
+        runner = RunnerConfig(backend=args.runner, workers=args.workers, address=args.address)
     except RobotError as e:
         raise UsageError(str(e)) from None
     print(
         f"Table 1: tasks {', '.join(cfg.tasks)}; {cfg.trials} trials; {args.workers} "
-        f"{'Ray actors' if args.backend == 'ray' else 'workers'} -> {cfg.out}"
+        f"{'Ray actors' if args.runner == 'ray' else 'workers'} -> {cfg.out}"
     )
     try:
         results = run(cfg, runner=runner, resume=args.resume)
@@ -149,6 +150,10 @@ def _table1(args) -> int:
 
     print(numerics_line(results))
     print(f"done in {results['total_time_s'] / 60:.1f} min; report: {results['report']}")
+    if results["n_failed"]:
+        print(f"mrrt table1: {results['n_failed']} trials failed (named in the report)",
+              file=sys.stderr)  # fmt: skip
+        return 1
     return 0
 
 
