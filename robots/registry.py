@@ -86,6 +86,10 @@ class RobotDriver(Protocol):
     def demonstrations_measure(self, robot: Any, task: str, trajectories: Any) -> dict | None:
         """The same measure over every demonstrated sample ((T_i, dim) arrays), or None."""
 
+    def analytic_constraint(self, robot: Any, task: str) -> Any:
+        """The task's known constraint as a :class:`planners.ompl.AnalyticConstraint` (for
+        planners that plan on the true constraint), or None where the robot has none for it."""
+
     def generate_demonstrations(self, out: Path, seed: int, only: Sequence[str] | None,
                                 families: bool, check: bool) -> int:  # fmt: skip
         """Record the shipped demonstrations again into ``out`` (``check``: compare only);

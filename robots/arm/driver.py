@@ -153,6 +153,16 @@ class ArmDriver:
         res = ArmEvaluatorConfig.resolution
         return violation(robot, TASKS[task], np.asarray(path), res).summary()
 
+    def analytic_constraint(self, robot, task: str):
+        """The shipped task's true constraint as an :class:`~planners.ompl.AnalyticConstraint`
+        (:func:`robots.arm.constraints.constraint_for`: carry's tool axis vertical, wipe's
+        tool flat on the plane), for planners that plan on it; None for a task of a user's
+        file (its constraint is not known)."""
+        from .constraints import constraint_for
+        from .tasks import TASKS
+
+        return constraint_for(robot, TASKS[task]) if task in TASKS else None
+
     def demonstrations_measure(self, robot, task: str, trajectories) -> dict | None:
         """The same measure over every demonstration sample (as recorded: measured through
         the servos)."""

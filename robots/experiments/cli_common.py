@@ -22,6 +22,8 @@ PLANNER_NAMES = MappingProxyType(
         "ompl-rrtconnect": "OMPL-RRTConnect",
         "ompl-kpiece1": "OMPL-KPIECE1",
         "ompl-bitrrt": "OMPL-BiTRRT",
+        "ompl-projected-rrt": "OMPL-Projected-RRT",
+        "ompl-projected-rrtconnect": "OMPL-Projected-RRTConnect",
     }
 )
 """The command line's spellings of the registered planners (``planner_registry.PLANNERS``; a

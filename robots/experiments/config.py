@@ -106,6 +106,7 @@ class ExperimentConfig:
         if not tasks:
             raise RobotError("tasks must name at least one task (a shipped name or a file)")
         names: dict[str, str] = {}
+        robots: dict[str, str | None] = {}  # task name -> its robot
         for t in tasks:
             if tasks.count(t) > 1:
                 raise RobotError(f"task {t!r} is given twice")
@@ -123,8 +124,14 @@ class ExperimentConfig:
                     f"tasks {names[task.name]!r} and {t!r} are both named {task.name!r}"
                 )
             names[task.name] = t
+            robots[task.name] = task.robot
         object.__setattr__(self, "tasks", tasks)
         planners, baseline = check_planners(self.planners, self.baseline)
+        from .planner_registry import check_task
+
+        for p in planners:  # e.g. an analytic-constraint planner on a robot without one
+            for name, robot in robots.items():
+                check_task(p, robot, name)
         object.__setattr__(self, "planners", planners)
         object.__setattr__(self, "baseline", baseline)
         object.__setattr__(self, "out", Path(self.out))

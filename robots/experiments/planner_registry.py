@@ -27,6 +27,7 @@ from planners import (
 )
 
 from ..exceptions import RobotError
+from ..registry import registry
 
 PlannerFunction = Callable
 """(problem, evaluator, setup, settings, seed, models: dict) -> PlanResult."""
@@ -110,6 +111,71 @@ def ompl(name: str, problem, evaluator, setup, settings, seed: int, models: dict
     return make_planner(name, problem, evaluator, cfg).solve()
 
 
+ANALYTIC_PLANNERS = MappingProxyType(
+    {
+        "OMPL-Projected-RRT": "ompl-projected-rrt",
+        "OMPL-Projected-RRTConnect": "ompl-projected-rrtconnect",
+    }
+)
+"""The planners that plan on the task's analytic constraint (OMPL's ProjectedStateSpace), by
+name -> their ``planners.ompl`` name: they need one from the task's robot's driver."""
+
+
+def check_task(planner: str, robot: str | None, task: str) -> None:
+    """Refuse a planner for a task it cannot plan (cheap: before any training or trial).
+
+    Args:
+        planner: a registered planner name.
+        robot: the task's robot (registry name; None: the default robot).
+        task: the task's name.
+
+    Raises:
+        RobotError: an analytic-constraint planner on a task whose robot has no analytic
+            constraint for it, naming the planner, the task and the robot.
+    """
+    if planner in ANALYTIC_PLANNERS:
+        _analytic_constraint(planner, robot, task, {})
+
+
+def _analytic_constraint(planner: str, robot: str | None, task: str, models: dict):
+    """The task's analytic constraint from its robot's driver, kept in ``models`` (one per
+    worker: it holds its own MuJoCo data, and a trial's projections run one at a time)."""
+    key = ("analytic constraint", robot, task)
+    if key not in models:
+        drv = registry().driver(robot)
+        c = drv.analytic_constraint(drv.load(), task)
+        if c is None:
+            raise RobotError(
+                f"planner {planner!r} plans on the task's analytic constraint, but task "
+                f"{task!r}: robot {drv.name!r} has no analytic constraint for it"
+            )
+        models[key] = c
+    return models[key]
+
+
+def ompl_projected(name: str, problem, evaluator, setup, settings, seed: int, models: dict):
+    """OMPL's projected planner ``name`` (ProjectedStateSpace) on the task's analytic
+    constraint (its robot's driver: :meth:`~robots.registry.RobotDriver.analytic_constraint`),
+    with cRRT's step, goal bias, budgets and seed: the true constraint as the anchor that the
+    learned manifold is measured against.
+
+    Raises:
+        RobotError: the task's robot has no analytic constraint for it.
+    """
+    from planners.ompl import OMPLConfig, make_planner
+
+    display = next(k for k, v in ANALYTIC_PLANNERS.items() if v == name)
+    constraint = _analytic_constraint(display, setup.robot, setup.task, models)
+    cfg = OMPLConfig(
+        step_size=settings.step_scale * setup.step_size,
+        goal_bias=settings.goal_bias,
+        max_iterations=settings.max_iterations,
+        seed=seed,
+        max_time_s=settings.max_time_s,
+    )
+    return make_planner(name, problem, evaluator, cfg, constraint=constraint).solve()
+
+
 PLANNERS = MappingProxyType(
     {"cRRT": crrt, "mRRT": mrrt, "cRRT-Connect": crrt_connect, "mRRT-Connect": mrrt_connect}
     | {
@@ -121,7 +187,8 @@ PLANNERS = MappingProxyType(
             ("ompl-bitrrt", "OMPL-BiTRRT"),
         )
     }
+    | {display: partial(ompl_projected, name) for display, name in ANALYTIC_PLANNERS.items()}
 )
 """The planners of the experiments, by name (read-only)."""
 
-__all__ = ["PLANNERS", "PlannerFunction", "get"]
+__all__ = ["PLANNERS", "ANALYTIC_PLANNERS", "PlannerFunction", "get", "check_task"]

@@ -93,6 +93,9 @@ class KHR2HVDriver:
     def demonstrations_measure(self, robot, task: str, trajectories) -> dict | None:
         return None
 
+    def analytic_constraint(self, robot, task: str):
+        return None  # no task of the humanoid has an analytic constraint
+
     def generate_demonstrations(self, out, seed, only, families, check) -> int:
         """Regenerate the shipped keyframed demonstrations (or the families) into ``out``
         (:func:`robots.demonstrations.__main__.regenerate`); ``check``: compare, write nothing.

@@ -18,6 +18,7 @@ from ..task_goals import TaskGoalConfig
 PLANNER_NAMES = (
     "mRRT", "cRRT", "mRRT-Connect", "cRRT-Connect",
     "OMPL-RRT", "OMPL-RRTConnect", "OMPL-KPIECE1", "OMPL-BiTRRT",
+    "OMPL-Projected-RRT", "OMPL-Projected-RRTConnect",
 )  # fmt: skip
 """The planners a target release can use (names in ``robots.experiments.PLANNERS``)."""
 
