@@ -18,7 +18,7 @@ run: setup
 # pytest runs in mrrt's numerics (pinned unless MRRT_NUMERICS=native): tests/conftest.py
 test: setup
 	$(PY) -m ruff check .
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=25
 
 test-second-cpu: setup
 	$(SECOND_CPU) $(PY) -m pytest -q $(NUMERICS_TESTS)

@@ -81,13 +81,24 @@ def main(args: argparse.Namespace) -> int:
         print(f"mrrt view: error: {cc.error_text(e)}", file=sys.stderr)
         return 2
     stop = threading.Event()
-    old = signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    loading = threading.Event()
+
+    def on_signal(signum, _frame) -> None:
+        # The event outlives the exception: a Ctrl-C that some library swallows while the
+        # task loads still stops the viewer once the load returns.
+        stop.set()
+        if signum == signal.SIGINT and loading.is_set():
+            raise KeyboardInterrupt  # interrupts a training in progress
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         print(f"mrrt view: {viewer.url} (Ctrl-C stops)", flush=True)
         try:
+            loading.set()
             viewer.load(args.task)  # here, so that Ctrl-C interrupts a training
+            loading.clear()
             print(f"mrrt view: {args.task} loaded", flush=True)
-            if args.open is not None:
+            if args.open is not None and not stop.is_set():
                 viewer.open_path(args.open)
         except RobotError as e:
             print(f"mrrt view: error: {cc.error_text(e)}", file=sys.stderr)
@@ -98,6 +109,8 @@ def main(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         return 0
     finally:
-        signal.signal(signal.SIGTERM, old)
+        loading.clear()
+        for s, h in old.items():
+            signal.signal(s, h)
         viewer.stop()
         print("mrrt view: stopped", flush=True)
