@@ -96,19 +96,25 @@ def mrrt_connect(problem, evaluator, setup, settings, seed: int, models: dict):
     return ManifoldRRTConnect(problem, evaluator, model, mc).solve()
 
 
-def ompl(name: str, problem, evaluator, setup, settings, seed: int, models: dict):
-    """OMPL's planner ``name`` (``planners.ompl``; the [ompl] extra, else a clear error) with
-    cRRT's step, goal bias, budgets and seed, in the weighted Euclidean metric (cRRT's norm 2)."""
-    from planners.ompl import OMPLConfig, make_planner
+def _ompl_config(setup, settings, seed: int):
+    """OMPL's settings from cRRT's: step, goal bias, budgets and seed."""
+    from planners.ompl import OMPLConfig
 
-    cfg = OMPLConfig(
+    return OMPLConfig(
         step_size=settings.step_scale * setup.step_size,
         goal_bias=settings.goal_bias,
         max_iterations=settings.max_iterations,
         seed=seed,
         max_time_s=settings.max_time_s,
     )
-    return make_planner(name, problem, evaluator, cfg).solve()
+
+
+def ompl(name: str, problem, evaluator, setup, settings, seed: int, models: dict):
+    """OMPL's planner ``name`` (``planners.ompl``; the [ompl] extra, else a clear error) with
+    cRRT's step, goal bias, budgets and seed, in the weighted Euclidean metric (cRRT's norm 2)."""
+    from planners.ompl import make_planner
+
+    return make_planner(name, problem, evaluator, _ompl_config(setup, settings, seed)).solve()
 
 
 ANALYTIC_PLANNERS = MappingProxyType(
@@ -162,17 +168,11 @@ def ompl_projected(name: str, problem, evaluator, setup, settings, seed: int, mo
     Raises:
         RobotError: the task's robot has no analytic constraint for it.
     """
-    from planners.ompl import OMPLConfig, make_planner
+    from planners.ompl import make_planner
 
     display = next(k for k, v in ANALYTIC_PLANNERS.items() if v == name)
     constraint = _analytic_constraint(display, setup.robot, setup.task, models)
-    cfg = OMPLConfig(
-        step_size=settings.step_scale * setup.step_size,
-        goal_bias=settings.goal_bias,
-        max_iterations=settings.max_iterations,
-        seed=seed,
-        max_time_s=settings.max_time_s,
-    )
+    cfg = _ompl_config(setup, settings, seed)
     return make_planner(name, problem, evaluator, cfg, constraint=constraint).solve()
 
 
