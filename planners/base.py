@@ -27,6 +27,28 @@ from .termination import Progress, Termination, from_config
 from .tree import Tree
 
 
+def check_planner_inputs(problem, evaluator, weights, stream) -> None:
+    """The checks every planner's constructor makes of what it is given.
+
+    Raises:
+        InvalidProblemError: ``problem`` is not a :class:`PlanningProblem`.
+        InvalidConfigError: ``evaluator`` has no ``evaluate``, ``weights`` (None or (D,)) has
+            another length than the problem's D, or ``stream`` is not a :class:`RandomStream`.
+    """
+    if not isinstance(problem, PlanningProblem):
+        raise InvalidProblemError(
+            f"problem must be a PlanningProblem; got {type(problem).__name__}"
+        )
+    if not callable(getattr(evaluator, "evaluate", None)):
+        raise InvalidConfigError(
+            f"evaluator must have an evaluate(q_from, q_to) method; got {type(evaluator).__name__}"
+        )
+    if weights is not None and len(weights) != problem.dim:
+        raise InvalidConfigError(f"weights must have D={problem.dim} entries; got {len(weights)}")
+    if stream is not None and not isinstance(stream, RandomStream):
+        raise InvalidConfigError(f"stream must be a RandomStream; got {type(stream).__name__}")
+
+
 class TreePlanner:
     """A single-tree RRT over a problem, judged by an evaluator, in a :class:`Space`.
 
@@ -77,21 +99,7 @@ class TreePlanner:
         stream: RandomStream | None = None,
         space: Space | None = None,
     ) -> None:
-        if not isinstance(problem, PlanningProblem):
-            raise InvalidProblemError(
-                f"problem must be a PlanningProblem; got {type(problem).__name__}"
-            )
-        if not callable(getattr(evaluator, "evaluate", None)):
-            raise InvalidConfigError(
-                "evaluator must have an evaluate(q_from, q_to) method; "
-                f"got {type(evaluator).__name__}"
-            )
-        if config.weights is not None and len(config.weights) != problem.dim:
-            raise InvalidConfigError(
-                f"weights must have D={problem.dim} entries; got {len(config.weights)}"
-            )
-        if stream is not None and not isinstance(stream, RandomStream):
-            raise InvalidConfigError(f"stream must be a RandomStream; got {type(stream).__name__}")
+        check_planner_inputs(problem, evaluator, config.weights, stream)
         if space is not None and not isinstance(space, Space):
             raise InvalidConfigError(f"space must be a Space; got {type(space).__name__}")
         if config.nearest_index not in INDEX_KINDS:

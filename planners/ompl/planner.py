@@ -21,6 +21,7 @@ from types import MappingProxyType
 import numpy as np
 import torch
 
+from ..base import check_planner_inputs
 from ..evaluation import Evaluator, evaluate_guarded
 from ..exceptions import InvalidConfigError, InvalidProblemError, PlannerError
 from ..goals import Goal
@@ -169,23 +170,9 @@ class OMPLPlanner:
         constraint: AnalyticConstraint | None = None,
     ) -> None:
         config = OMPLConfig() if config is None else config
-        if not isinstance(problem, PlanningProblem):
-            raise InvalidProblemError(
-                f"problem must be a PlanningProblem; got {type(problem).__name__}"
-            )
-        if not callable(getattr(evaluator, "evaluate", None)):
-            raise InvalidConfigError(
-                "evaluator must have an evaluate(q_from, q_to) method; "
-                f"got {type(evaluator).__name__}"
-            )
         if not isinstance(config, OMPLConfig):
             raise InvalidConfigError(f"config must be an OMPLConfig; got {type(config).__name__}")
-        if config.weights is not None and len(config.weights) != problem.dim:
-            raise InvalidConfigError(
-                f"weights must have D={problem.dim} entries; got {len(config.weights)}"
-            )
-        if stream is not None and not isinstance(stream, RandomStream):
-            raise InvalidConfigError(f"stream must be a RandomStream; got {type(stream).__name__}")
+        check_planner_inputs(problem, evaluator, config.weights, stream)
         self.spec = planner_spec(planner, projected=constraint is not None)
         if self.spec.projected and constraint is None:
             raise InvalidConfigError(

@@ -836,10 +836,7 @@ class Viewer:
             if from_page:
                 self.play()
         except Exception as e:
-            from planners import PlannerError
-            from torchmanifold import TorchManifoldError
-
-            if not isinstance(e, RobotError | PlannerError | TorchManifoldError):
+            if not _is_user_error(e):
                 raise
             out.status, out.message = "error", f"error: {e}"
         return self._report(out, from_page)
@@ -895,10 +892,7 @@ class Viewer:
             if from_page:
                 self.play()
         except Exception as e:
-            from planners import PlannerError
-            from torchmanifold import TorchManifoldError
-
-            if not isinstance(e, RobotError | PlannerError | TorchManifoldError):
+            if not _is_user_error(e):
                 raise
             out.status, out.message = "error", f"error: {e}"
         return self._report(out, from_page)
@@ -1026,6 +1020,15 @@ def _driver_of(task, robot):
 
         return reg.driver(as_task(task).robot)
     return reg.driver()
+
+
+def _is_user_error(e: Exception) -> bool:
+    """Whether a release's failure is one the page reports (a bad goal, plan or model) rather
+    than a fault to raise."""
+    from planners import PlannerError
+    from torchmanifold import TorchManifoldError
+
+    return isinstance(e, RobotError | PlannerError | TorchManifoldError)
 
 
 def _site_pos(robot: Robot, qpos: np.ndarray, sid: int) -> np.ndarray:
