@@ -34,7 +34,11 @@ class RecordConfig:
     Attributes:
         speed: mean tool speed along a stroke [m/s]; the arc length follows a minimum-jerk
             profile from rest to rest (peak speed 1.875 x the mean).
-        dt: sampling period of the recorded joints [s]; a whole number of physics steps.
+        dt: sampling period of the recorded joints [s]; a whole number of physics steps. At
+            the default speed a sample every 1 cm of the loop: mRRT's step (the mean geodesic
+            distance between neighbouring training samples) is then about 0.14 rad; at 0.05 s
+            it is 0.12 rad, with no gain in the learned manifold's accuracy and more samples
+            per plan.
         path_points: the stroke's loop is sampled at this many angles to parametrise it by arc
             length.
         control_dt: period of the servo targets (tool IK), held between updates [s]; a whole
@@ -44,7 +48,7 @@ class RecordConfig:
     """
 
     speed: float = 0.1
-    dt: float = 0.05
+    dt: float = 0.1
     path_points: int = 4000
     control_dt: float = 0.01
     settle: float = 0.2

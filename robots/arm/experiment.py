@@ -16,12 +16,20 @@ from .evaluation import ArmEvaluator
 from .robot import Arm
 from .tasks import task, violation
 
-LSML = LSMLConfig(manifold_dim=2)
-"""The arm's training settings: d = 2. Each task's demonstrations are 1-D strokes on a plane
-at a fixed tool orientation, inner and outer loops around the obstacle, and the tool IK fixes
-the arm's one redundant joint; together they sample the 2-D sheet of configurations that put
-the tool on that plane, which is what LSML can learn from them (the true constraint's manifold
-is 5-D for carry and 3-D for wipe, but the demonstrations do not span it)."""
+LSML = LSMLConfig(manifold_dim=2, n_centres=25, theta_solver="ridge")
+"""The arm's training settings. d = 2: each task's demonstrations are 1-D loops on a plane at a
+fixed tool orientation, nested around the obstacle, and the tool IK fixes the arm's one
+redundant joint; together they sample the 2-D sheet of configurations that put the tool on
+that plane, which is what LSML can learn from them (the true constraint's manifold is 5-D for
+carry and 3-D for wipe, but the demonstrations do not span it).
+
+The warping field is solved exactly (``theta_solver="ridge"``) on 25 RBF centres. The arm's
+violations are tiny (the demonstrations tilt the cup by 0.005 deg), so the field has to be
+accurate to about 1e-4 rad between the loops: the default's 250 Adam steps leave it short of
+the optimum, and more centres (50, 100) fit the servos' tracking noise and bend the field
+between the loops; both made mRRT's paths tilt 3-20x the demonstrations. Measured by
+projecting exact sheet configurations (tool IK on a grid of loops between and around the
+demonstrated ones) and by mRRT's paths on every query (``robots/arm/tasks.py``)."""
 
 
 @dataclass(frozen=True)

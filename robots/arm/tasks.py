@@ -106,16 +106,17 @@ class ArmTask:
         return np.concatenate([xy, z], axis=-1)
 
 
-def _around(rx_in, ry_in, rx_out, ry_out, n) -> tuple[Stroke, ...]:
-    """Four strokes from the obstacle's left (+y) to its right: in front of it and behind it,
-    each on an inner and an outer loop."""
-    inner, outer = Loop(rx_in, ry_in, n), Loop(rx_out, ry_out, n)
+def _loops(*sizes: tuple[float, float], n: float) -> tuple[Stroke, ...]:
+    """One demonstration per loop size (rx, ry) [m], nearest the obstacle first: the whole loop
+    from the obstacle's right (-y) behind it, past its left and in front of it back to its
+    right. Three nested loops, the innermost close to the obstacle, sample the band that paths
+    around it cross (a path that cuts close to the obstacle stays near a demonstration); a
+    whole loop is one trajectory, so that the training graph's cross-trajectory neighbours
+    join nearby loops only, never the obstacle's front to its back."""
+    names = ("innermost", "inner", "outer")
     h = math.pi / 2
-    return (
-        Stroke("front inner", inner, h, 3 * h),
-        Stroke("front outer", outer, h, 3 * h),
-        Stroke("behind inner", inner, h, -h),
-        Stroke("behind outer", outer, h, -h),
+    return tuple(
+        Stroke(f"{names[i]} loop", Loop(rx, ry, n), -h, 3 * h) for i, (rx, ry) in enumerate(sizes)
     )
 
 
@@ -137,11 +138,11 @@ def _queries(loop: Loop) -> tuple[Query, ...]:
 
 CARRY = ArmTask(
     name="carry",
-    description="carry a cup upright (tool axis vertical) at 5 cm above the table from the "
-    "obstacle's left to its right, in front of it or behind it",
+    description="carry a cup upright (tool axis vertical) at 5 cm above the table around the "
+    "obstacle, on three nested loops",
     height=0.05,
     press=0.0,
-    strokes=_around(0.14, 0.14, 0.20, 0.20, 2.0),
+    strokes=_loops((0.10, 0.10), (0.14, 0.14), (0.20, 0.20), n=2.0),
     queries=_queries(Loop(0.17, 0.17, 2.0)),
     allowed_contacts=(),
     constraint="upright",
@@ -150,10 +151,10 @@ CARRY = ArmTask(
 WIPE = ArmTask(
     name="wipe",
     description="wipe the table with the pad pressed flat on it (height and orientation "
-    "fixed) around the obstacle, from its left to its right, in front of it or behind it",
+    "fixed) around the obstacle, on three nested loops",
     height=0.0,
     press=0.001,
-    strokes=_around(0.13, 0.15, 0.19, 0.21, 4.0),
+    strokes=_loops((0.094, 0.108), (0.13, 0.15), (0.19, 0.21), n=4.0),
     queries=_queries(Loop(0.16, 0.18, 4.0)),
     allowed_contacts=(("pad", TABLE_GEOM),),
     constraint="flat",
