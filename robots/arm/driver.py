@@ -106,6 +106,23 @@ class ArmDriver:
             "exec_violation": res.violation,
         }
 
+    def timed_trajectory(self, robot, path, execution):
+        """The servo targets :meth:`execute` commands for a path, at every physics step
+        (:func:`robots.arm.execution.timed_trajectory`), for ``mrrt execute --export``."""
+        from ..sim import ExecutionConfig
+        from .execution import timed_trajectory
+
+        return timed_trajectory(robot, path, execution or ExecutionConfig())
+
+    def execute_trajectory(self, robot, evaluator, trajectory, *, task, target) -> dict:
+        """Timed servo targets (an exported trajectory) run and judged as :meth:`execute`
+        runs a path (:func:`robots.arm.execution.execute_trajectory`); the same record."""
+        from .execution import execute_trajectory
+        from .tasks import TASKS
+
+        res = execute_trajectory(robot, trajectory, evaluator, TASKS.get(task), target)
+        return self._record(res)
+
     def execute_motion(self, robot, evaluator, path, execution, *, task, target):
         """:meth:`execute`, and the executed motion for a viewer or a renderer.
 

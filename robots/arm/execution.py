@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from ..exceptions import RobotError
-from ..sim import ExecutionConfig
+from ..sim import ExecutionConfig, TimedTrajectory
 from .evaluation import ArmEvaluator
 from .robot import Arm
 from .tasks import ArmTask, violation
@@ -54,6 +54,53 @@ def segment_times(arm: Arm, path: np.ndarray, config: ExecutionConfig) -> np.nda
     return np.maximum(moves.max(axis=1), config.min_segment_time)
 
 
+def timed_trajectory(arm: Arm, path, config: ExecutionConfig | None = None) -> TimedTrajectory:
+    """The servo targets :func:`execute` commands for a path, at every physics step: each
+    segment timed by :func:`segment_times`, its targets interpolated linearly from vertex to
+    vertex, then the final hold at the last vertex (``config.hold_time``). No compensation
+    (``offsets`` None: the arm's stiff servos get none).
+
+    Args:
+        arm: the arm.
+        path: (T, 7) configurations [rad], T >= 1, within the joint limits.
+        config: timing (``speed_fraction``, ``min_segment_time``, ``hold_time``,
+            ``max_speed``).
+
+    Returns:
+        A :class:`robots.sim.TimedTrajectory` of the arm's joints (row 0: the first vertex at
+        t = 0; dt: the model's timestep), which ``robots.sim.save_trajectory`` writes.
+
+    Raises:
+        RobotError: a path of the wrong shape or outside the joint limits.
+    """
+    cfg = config or ExecutionConfig()
+    p = np.asarray(path, dtype=float)
+    if p.ndim != 2 or p.shape[1] != arm.dim or len(p) < 1:
+        raise RobotError(f"path must have shape (T, {arm.dim}) with T >= 1; got {p.shape}")
+    arm.check(p, "path")
+    h = float(arm.model.opt.timestep)
+    times = segment_times(arm, p, cfg) if len(p) > 1 else np.zeros(0)
+    plan = [(i, p[i], p[i + 1], max(1, math.ceil(times[i] / h))) for i in range(len(p) - 1)]
+    plan.append((len(p) - 1, p[-1], p[-1], max(1, math.ceil(cfg.hold_time / h))))
+    rows, segs = [p[0]], [0]
+    for seg, qa, qb, n in plan:
+        for k in range(n):
+            rows.append(qa + (k + 1) / n * (qb - qa))
+            segs.append(seg)
+    steps = np.array([n for *_, n in plan[:-1]], dtype=float)
+    return TimedTrajectory(
+        time=np.arange(len(rows)) * h,
+        targets=np.array(rows),
+        segment=np.array(segs),
+        joint_names=tuple(arm.joint_names),
+        path=p.copy(),
+        vertex_times=np.concatenate([[0.0], np.cumsum(steps)]) * h,
+        dt=h,
+        config=cfg,
+        offsets=None,
+    )
+
+
 def execute(
     arm: Arm,
     path,
@@ -80,46 +127,62 @@ def execute(
     Raises:
         RobotError: a path of the wrong shape or outside the joint limits.
     """
-    cfg = config or ExecutionConfig()
+    traj = timed_trajectory(arm, path, config)
+    return execute_trajectory(arm, traj, evaluator, task, target)
+
+
+def execute_trajectory(
+    arm: Arm,
+    trajectory: TimedTrajectory,
+    evaluator: ArmEvaluator | None = None,
+    task: ArmTask | None = None,
+    target=None,
+) -> ArmExecution:
+    """Run timed servo targets (:func:`timed_trajectory`, or an exported file read back by
+    ``robots.sim.load_trajectory``) from rest at row 0, one physics step per row, judged as
+    :func:`execute` judges a path; the settle test is at the last row's target.
+
+    Raises:
+        RobotError: a trajectory of other joints or another timestep, or targets outside the
+            joint limits.
+    """
     ev = evaluator or ArmEvaluator(arm)
-    p = np.asarray(path, dtype=float)
-    if p.ndim != 2 or p.shape[1] != arm.dim or len(p) < 1:
-        raise RobotError(f"path must have shape (T, {arm.dim}) with T >= 1; got {p.shape}")
-    arm.check(p, "path")
     m = arm.model
+    h = float(m.opt.timestep)
+    tr = trajectory
+    if tuple(tr.joint_names) != tuple(arm.joint_names):
+        raise RobotError(
+            f"the trajectory drives {list(tr.joint_names)}; the arm's joints are "
+            f"{list(arm.joint_names)}"
+        )
+    if abs(tr.dt - h) > 1e-12 * h:
+        raise RobotError(f"the trajectory's dt is {tr.dt} s; the arm steps at {h} s")
+    cmds = arm.check(np.asarray(tr.targets, dtype=float), "trajectory target")
     d = mujoco.MjData(m)
-    h = m.opt.timestep
-    d.qpos[arm.qpos_index] = p[0]
-    d.ctrl[:] = p[0]
+    d.qpos[arm.qpos_index] = cmds[0]
+    d.ctrl[:] = cmds[0]
     mujoco.mj_forward(m, d)
-    times = segment_times(arm, p, cfg) if len(p) > 1 else np.zeros(0)
     out, track = [], 0.0
     reason, failed = "ok", None
-    plan = [(i, p[i], p[i + 1], max(1, math.ceil(times[i] / h))) for i in range(len(p) - 1)]
-    plan.append((len(p) - 1, p[-1], p[-1], max(1, math.ceil(cfg.hold_time / h))))
-    for seg, qa, qb, n in plan:
-        for k in range(n):
-            cmd = qa + (k + 1) / n * (qb - qa)
-            d.ctrl[:] = cmd
-            mujoco.mj_step(m, d)
-            q = d.qpos[arm.qpos_index].copy()
-            out.append(q)
-            track = max(track, float(np.abs(q - cmd).max()))
-            hit = ev._contact(d)
-            if hit:
-                reason, failed = f"collision: {hit}", seg
-                break
-            fast = np.flatnonzero(np.abs(d.qvel[arm.dof_index]) > arm.max_speed)
-            if len(fast):
-                reason, failed = f"speed limit: {arm.joint_names[int(fast[0])]}", seg
-                break
-        if failed is not None:
+    for cmd, seg in zip(cmds[1:], tr.segment[1:], strict=True):
+        d.ctrl[:] = cmd
+        mujoco.mj_step(m, d)
+        q = d.qpos[arm.qpos_index].copy()
+        out.append(q)
+        track = max(track, float(np.abs(q - cmd).max()))
+        hit = ev._contact(d)
+        if hit:
+            reason, failed = f"collision: {hit}", int(seg)
+            break
+        fast = np.flatnonzero(np.abs(d.qvel[arm.dof_index]) > arm.max_speed)
+        if len(fast):
+            reason, failed = f"speed limit: {arm.joint_names[int(fast[0])]}", int(seg)
             break
     if failed is None:
         q, v = d.qpos[arm.qpos_index], d.qvel[arm.dof_index]
         c = ev.config
-        if np.abs(q - p[-1]).max() > c.settle_tol or np.abs(v).max() > c.settle_speed:
-            reason, failed = "did not settle", len(p) - 1
+        if np.abs(q - cmds[-1]).max() > c.settle_tol or np.abs(v).max() > c.settle_speed:
+            reason, failed = "did not settle", int(tr.segment[-1])
     qpos = np.array(out)
     err = None
     if target is not None:
@@ -131,4 +194,4 @@ def execute(
     return ArmExecution(failed is None, reason, failed, track, err, v, qpos)
 
 
-__all__ = ["ArmExecution", "segment_times", "execute"]
+__all__ = ["ArmExecution", "segment_times", "timed_trajectory", "execute", "execute_trajectory"]

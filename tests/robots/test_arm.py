@@ -3,6 +3,7 @@ shipped demonstrations."""
 
 import importlib.util
 import math
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -254,7 +255,7 @@ def test_shipped_demonstrations(arm, name):
     t = TASKS[name]
     d = load_demonstrations(name)
     assert d.joint_names == JOINTS and d.metadata["robot"] == "arm"
-    assert len(d.trajectories) == len(t.strokes) == 4
+    assert len(d.trajectories) == len(t.strokes) == 3
     ev = evaluator_for(arm, t)
     for traj in d.trajectories:
         assert set(ev.evaluate(traj[:-1], traj[1:]).reasons) == {"ok"}
@@ -288,3 +289,32 @@ def test_arm_file_is_refused_as_a_humanoid_file():
         read(DATA_DIR / "carry.json", joint_names=robot_joints("khr2hv"))
     assert read(DATA_DIR / "carry.json").joint_names == JOINTS
     assert read(DATA_DIR / "carry.json", joint_names=JOINTS).task == "carry"
+
+
+# ------------------------------------------------------------------ exported trajectories
+
+
+def test_exported_trajectory_replays_the_execution(arm, tmp_path):
+    """`mrrt execute --export` of an arm path: the servo targets written and read back
+    execute as the path does, to the bit; an edited target is judged, not ignored."""
+    from robots.arm.execution import execute, execute_trajectory, timed_trajectory
+    from robots.sim import ExecutionConfig, load_trajectory, save_trajectory
+
+    d = load_demonstrations("carry")
+    path = d.trajectories[2][:24:3]  # a sixth of the outer loop, clear of the obstacle
+    cfg = ExecutionConfig()
+    ev = evaluator_for(arm, CARRY)
+    tr = timed_trajectory(arm, path, cfg)
+    assert tr.joint_names == JOINTS and tr.dt == arm.model.opt.timestep
+    np.testing.assert_array_equal(tr.targets[[0, -1]], path[[0, -1]])
+    back = load_trajectory(save_trajectory(tr, tmp_path / "t.csv")[0])
+    a, b = execute(arm, path, cfg, ev, CARRY), execute_trajectory(arm, back, ev, CARRY)
+    assert a.valid and b.valid
+    np.testing.assert_array_equal(a.qpos, b.qpos)
+    q = CARRY.plane_point(arm, (0.0, 0.0))  # the obstacle's centre: the tool inside it
+    inside = ToolIK(arm).solve(q + np.array([0.0, 0.0, 0.02]), tool_rotation(arm), path[0])
+    k = len(back.time) // 2
+    targets = back.targets.copy()
+    targets[k:] = inside
+    bad = execute_trajectory(arm, replace(back, targets=targets), ev, CARRY)
+    assert not bad.valid and bad.reason.startswith(("collision", "speed limit"))

@@ -34,6 +34,10 @@ def _check(arm, records, rows):
         assert m["max"] <= DEMO_LIMITS[q], (name, m["max"])
         # and far closer to the true constraint than cRRT, which knows nothing of it
         assert m["max"] < 0.01 * c["max"], (name, m["max"], c["max"])
+        # issue 21's criterion: mRRT's largest violation within 3x the demonstrations' own,
+        # cRRT's not (measured on every query, 10 seeds: mRRT at most 1.2x)
+        assert m["ratio"] <= 3 and m["within_3x"] == 1, (name, m["ratio"])
+        assert c["ratio"] > 3, (name, c["ratio"])
 
 
 def test_two_seeds_on_both_tasks(arm, cache):
@@ -48,9 +52,15 @@ def test_two_seeds_on_both_tasks(arm, cache):
 
 @pytest.mark.slow
 def test_ten_seeds_every_query(arm, cache):
+    """Issue 21's criterion on Table 1's ten seeds, on each query separately (Table 1 plans
+    the first): mRRT within 3x the demonstrations' largest violation, cRRT not; mRRT needs
+    fewer samples on Table 1's query and over all four."""
     records, setups = measure(arm, ("carry", "wipe"), range(10), cache)
-    rows = summarise(records, setups)
-    _check(arm, records, rows)
-    by = {(r["task"], r["planner"]): r for r in rows}
-    for name in ("carry", "wipe"):
-        assert by[(name, "mRRT")]["samples"] < by[(name, "cRRT")]["samples"]
+    for qi in (None, 0, 1, 2, 3):
+        rs = [r for r in records if qi is None or r["query_index"] == qi]
+        rows = summarise(rs, setups)
+        _check(arm, rs, rows)
+        if qi in (None, 0):
+            by = {(r["task"], r["planner"]): r for r in rows}
+            for name in ("carry", "wipe"):
+                assert by[(name, "mRRT")]["samples"] < by[(name, "cRRT")]["samples"], (name, qi)

@@ -167,6 +167,12 @@ def test_arm_through_the_cli_fit_plan_to_a_tool_target_and_execute(tmp_path, cap
     assert "verdict: EXECUTES" in out and "task-space error" in out and "tilt_deg max" in out
     assert main(["execute", str(path), "--stance", "r"]) == 2  # no feet: a bad argument
     assert "fixed-base" in capsys.readouterr().err
+    traj = tmp_path / "carry_traj.csv"  # the servo targets, played back as they are
+    assert main(["execute", str(path), "--export", str(traj)]) == 0
+    assert str(traj) in capsys.readouterr().out and traj.with_suffix(".json").is_file()
+    assert main(["execute", str(traj)]) == 0
+    out = capsys.readouterr().out
+    assert "exported trajectory" in out and "verdict: EXECUTES" in out, out
 
 
 def test_demos_check_of_an_arm_file_judges_every_transition(capsys):
@@ -174,7 +180,7 @@ def test_demos_check_of_an_arm_file_judges_every_transition(capsys):
 
     assert main(["demos", "check", "wipe"]) == 0
     out = capsys.readouterr().out
-    assert "robot arm" in out and out.count("all valid") == 4 and "height_mm" in out
+    assert "robot arm" in out and out.count("all valid") == 3 and "height_mm" in out
 
 
 def test_table_has_violation_rows_only_for_tasks_with_a_known_constraint():

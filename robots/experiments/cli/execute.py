@@ -27,10 +27,21 @@ def _csv_robot(path: Path) -> str:
     return reg.default if name is None else name  # the default's header check names the fault
 
 
+def _trajectory_robot(traj, defaults: dict) -> dict:
+    """``defaults`` with the robot whose joints an exported trajectory drives (its joint
+    names; none known: the default robot, whose check then names the fault)."""
+    from ...registry import registry
+
+    name = registry().robot_for_joints(traj.joint_names)
+    if name is not None:
+        defaults["robot"] = name
+    return defaults
+
+
 def _read_path(path: Path):
     """(vertices or None, trajectory or None, defaults) from a path JSON/CSV, a demonstration
     file or an exported trajectory; ``defaults["robot"]``: the robot the file is of (its joint
-    names; a demonstration file's metadata; an exported trajectory: the default robot)."""
+    names; a demonstration file's metadata)."""
     from ...exceptions import RobotError
     from ...path_file import FORMAT as PATH_FORMAT
     from ...path_file import PathFileError, parse_path, read_path_csv
@@ -43,7 +54,8 @@ def _read_path(path: Path):
         if sidecar.is_file():
             try:
                 if json.loads(sidecar.read_text()).get("format") == TRAJ_FORMAT:
-                    return None, load_trajectory(path), defaults
+                    traj = load_trajectory(path)
+                    return None, traj, _trajectory_robot(traj, defaults)
             except (ValueError, RobotError, OSError, KeyError, TypeError) as e:
                 raise UsageError(
                     f"{str(path)!r}: cannot read the exported trajectory: {e}"
@@ -60,7 +72,8 @@ def _read_path(path: Path):
     fmt = doc.get("format") if isinstance(doc, dict) else None
     if fmt == TRAJ_FORMAT:
         try:
-            return None, load_trajectory(path), defaults
+            traj = load_trajectory(path)
+            return None, traj, _trajectory_robot(traj, defaults)
         except (RobotError, OSError, ValueError, KeyError, TypeError) as e:
             raise UsageError(f"{str(path)!r}: cannot read the exported trajectory: {e}") from None
     if fmt == "manifold-rrt.demonstrations":
@@ -137,7 +150,7 @@ def _execute(args) -> int:
         raise UsageError(str(e)) from None
     target = args.target if args.target is not None else defaults.get("target")
     if drv.fixed_base:
-        return _execute_fixed(args, drv, task, q, cfg, target, failed)
+        return _execute_fixed(args, drv, task, q, traj, cfg, target, failed)
     stance = args.stance or defaults.get("stance", "r")
     end_support = args.end_support or defaults.get("end_support")
     robot, ev = robot_and_evaluator(drv.name, task)
@@ -202,41 +215,60 @@ def _execute(args) -> int:
     return 0 if res.valid and failed is None else 1
 
 
-def _execute_fixed(args, drv, task, q, cfg, target, failed) -> int:
-    """``mrrt execute`` of a fixed-base robot's path: the driver's servo execution judged in
-    physics; the tracking error, the task-frame error and the task's known constraint along
-    the executed motion."""
+def _execute_fixed(args, drv, task, q, traj, cfg, target, failed) -> int:
+    """``mrrt execute`` of a fixed-base robot's path (or of its exported trajectory): the
+    driver's servo execution judged in physics; the tracking error, the task-frame error and
+    the task's known constraint along the executed motion; ``--export`` writes the servo
+    targets it commanded."""
     import numpy as np
 
     from ...exceptions import RobotError
+    from ...sim import save_trajectory
 
-    floating = {"--stance": args.stance, "--end-support": args.end_support,
-                "--export": args.export}  # fmt: skip
+    floating = {"--stance": args.stance, "--end-support": args.end_support}
     given = [k for k, v in floating.items() if v is not None]
     if given:
-        raise UsageError(f"{', '.join(given)}: a floating base's (feet, support phase, its "
-                         f"servo trajectory); robot {drv.name!r} is fixed-base")  # fmt: skip
+        raise UsageError(f"{', '.join(given)}: a floating base's (feet, support phase); robot "
+                         f"{drv.name!r} is fixed-base")  # fmt: skip
     render = args.gif is not None or args.filmstrip is not None
     if render and not hasattr(drv, "execute_motion"):
         raise UsageError(f"--gif, --filmstrip: robot {drv.name!r}'s driver records no "
                          "executed motion to render")  # fmt: skip
-    if q is None:
-        raise UsageError(f"{str(args.path)!r}: an exported trajectory is a floating base's")
+    if q is None and not hasattr(drv, "execute_trajectory"):
+        raise UsageError(f"{str(args.path)!r}: robot {drv.name!r}'s driver cannot play an "
+                         "exported trajectory")  # fmt: skip
+    if q is None and render:
+        raise UsageError("--gif, --filmstrip: render the path the trajectory was exported "
+                         "from (an exported trajectory is played as it is, not rendered)")
+    if args.export is not None and not hasattr(drv, "timed_trajectory"):
+        raise UsageError(f"--export: robot {drv.name!r}'s driver times no servo trajectory")
+    if args.export is not None and q is None:
+        raise UsageError("--export: the file is an exported trajectory already")
     if args.no_compensation:
         print("(--no-compensation: a fixed-base robot's servos get no compensation anyway)")
+    n_seg = traj.n_segments if q is None else len(q) - 1
     robot, ev = robot_and_evaluator(drv.name, task)
     try:
         if failed is not None:
             print(f"PLANNING FAILED ({failed}): playing the path anyway (--anyway)")
-        print(f"executing {len(q) - 1} segments on {drv.name} (speed fraction "
-              f"{cfg.speed_fraction}, hold {cfg.hold_time} s)")  # fmt: skip
+        if q is None:
+            print(f"playing the exported trajectory's {len(traj.time)} servo targets on "
+                  f"{drv.name} ({traj.duration:.2f} s)")  # fmt: skip
+        else:
+            print(f"executing {n_seg} segments on {drv.name} (speed fraction "
+                  f"{cfg.speed_fraction}, hold {cfg.hold_time} s)")  # fmt: skip
         aim = None if target is None else np.asarray(target, dtype=float)
         try:
-            if render:
+            if q is None:
+                rec = drv.execute_trajectory(robot, ev, traj, task=task, target=aim)
+            elif render:
                 rec, motion = drv.execute_motion(robot, ev, q, cfg, task=task, target=aim)
             else:
                 rec = drv.execute(robot, ev, q, cfg, task=task, stance=None, end_support=None,
                                   target=aim)  # fmt: skip
+            exported = None
+            if args.export is not None:
+                exported = save_trajectory(drv.timed_trajectory(robot, q, cfg), args.export)
         except RobotError as e:
             raise UsageError(f"{str(args.path)!r}: {e}") from None
     finally:
@@ -245,7 +277,7 @@ def _execute_fixed(args, drv, task, q, cfg, target, failed) -> int:
     if failed is not None:
         print(f"  but planning failed ({failed}): this motion does not reach the planned goal")
     if rec["exec_failed_segment"] is not None:
-        print(f"  first failing segment: {rec['exec_failed_segment']} of {len(q) - 1}")
+        print(f"  first failing segment: {rec['exec_failed_segment']} of {n_seg}")
     if rec.get("tracking_error_rad") is not None:
         print(f"  largest servo tracking error: {rec['tracking_error_rad']:.4f} rad")
     if rec["task_error_mm"] is not None:
@@ -254,6 +286,8 @@ def _execute_fixed(args, drv, task, q, cfg, target, failed) -> int:
     for k, v in (rec.get("exec_violation") or {}).items():
         print(f"  known constraint along the executed motion: {k} max {v['max']:.3g}, "
               f"mean {v['mean']:.3g}")  # fmt: skip
+    if exported is not None:
+        print(f"-> {exported[0]} and {exported[1]}")
     if render:
         from ...render import render_motion, renderer_for
 
