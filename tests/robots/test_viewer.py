@@ -287,7 +287,7 @@ def test_a_fixed_base_path_file_opens_and_executes_through_the_driver(arm_viewer
     from robots.path_file import PlannedPath, write_path
 
     v = arm_viewer
-    q = np.asarray(v.chart_trajectories[0])[::20]
+    q = np.asarray(v.chart_trajectories[-1])[::20]  # the outer loop: its chords clear the obstacle
     target = tuple(float(c) for c in v.driver.task_point(v.robot, q[-1], None))
     f = write_path(tmp_path / "demo.json", PlannedPath(
         v.driver.planning_joints, q, task="carry", target=target))  # fmt: skip
