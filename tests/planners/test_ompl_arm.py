@@ -81,8 +81,8 @@ def test_projected_paths_on_the_arm_keep_the_true_violation_tiny(arm, name):
 def test_projected_paths_around_the_obstacle_meet_the_demonstrations_criterion(arm, name):
     """The first query (left to right around the obstacle): the analytic anchor keeps the
     largest violation within 3x the demonstrations' own, issue 21's criterion for mRRT
-    (measured on its four queries, 3 seeds: carry at most 0.0057 degrees of tilt against the
-    demonstrations' 0.0049, wipe 0.028 mm off the plane against 0.20)."""
+    (Table 1's default run, 10 seeds: carry at most 0.0033 degrees of tilt against the
+    demonstrations' 0.0050, wipe 0.019 mm off the plane against 0.21)."""
     t, c, ev, prob, demos = setup(arm, name, near=False)
     r = make_planner("ompl-projected-rrtconnect", prob, ev, CFG, constraint=c).solve()
     assert r.success

@@ -35,7 +35,7 @@ def _check(arm, records, rows):
         # and far closer to the true constraint than cRRT, which knows nothing of it
         assert m["max"] < 0.01 * c["max"], (name, m["max"], c["max"])
         # issue 21's criterion: mRRT's largest violation within 3x the demonstrations' own,
-        # cRRT's not (measured on every query, 10 seeds: mRRT at most 1.2x)
+        # cRRT's not (measured on every query, 10 seeds: mRRT at most 1.03x)
         assert m["ratio"] <= 3 and m["within_3x"] == 1, (name, m["ratio"])
         assert c["ratio"] > 3, (name, c["ratio"])
 
