@@ -24,6 +24,8 @@ PLANNER_NAMES = MappingProxyType(
         "ompl-bitrrt": "OMPL-BiTRRT",
         "ompl-projected-rrt": "OMPL-Projected-RRT",
         "ompl-projected-rrtconnect": "OMPL-Projected-RRTConnect",
+        "crrt-state": "cRRT-state",
+        "mrrt-state": "mRRT-state",
     }
 )
 """The command line's spellings of the registered planners (``planner_registry.PLANNERS``; a

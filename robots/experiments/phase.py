@@ -114,12 +114,15 @@ def prepare_phase_task(
     speed_up: float = 1.3,
     bound_margin: float = 0.5,
     bound_floor: float = 0.1,
+    trajectories=None,
 ) -> PhaseTask:
     """Train (or load) the task's configuration and phase manifolds; derive the steps.
 
     The steps make one segment cover ``speed_up`` times the demonstrations' mean
     displacement over one ``segment_time``: a path no longer than the demonstration in
-    configuration space then moves ``speed_up`` times as fast.
+    configuration space then moves ``speed_up`` times as fast. ``trajectories``: indices of
+    the demonstrations to use (train on, take tau, steps and boxes from; the first gives the
+    start, goal and duration); None: all.
     """
     from .trial import sampling_box
 
@@ -129,6 +132,12 @@ def prepare_phase_task(
     demos = t.demonstrations
     dt = float(demos.dt)
     arrays = [np.asarray(a, dtype=np.float64) for a in demos.trajectories]
+    if trajectories is not None:
+        sel = [int(i) for i in trajectories]
+        if not sel or len(set(sel)) != len(sel) or not all(0 <= i < len(arrays) for i in sel):
+            raise RobotError(f"task {t.name!r}: trajectories must be distinct indices in "
+                             f"[0, {len(arrays)}); got {list(trajectories)!r}")  # fmt: skip
+        arrays = [arrays[i] for i in sel]
     for i, a in enumerate(arrays):
         robot.check(a, name=f"task {t.name!r}, trajectory {i}: sample")
     tau = velocity_scale(arrays, dt)

@@ -28,6 +28,9 @@ from planners import (
 
 from ..exceptions import RobotError
 from ..registry import registry
+from .state_trial import STATE_PLANNERS, is_state_planner
+from .state_trial import check_task as check_state_task
+from .state_trial import plan as plan_state
 
 PlannerFunction = Callable
 """(problem, evaluator, setup, settings, seed, models: dict) -> PlanResult."""
@@ -137,10 +140,13 @@ def check_task(planner: str, robot: str | None, task: str) -> None:
 
     Raises:
         RobotError: an analytic-constraint planner on a task whose robot has no analytic
-            constraint for it, naming the planner, the task and the robot.
+            constraint for it, or a stateful planner on a task whose robot has no stateful
+            evaluator, naming the planner, the task and the robot.
     """
     if planner in ANALYTIC_PLANNERS:
         _analytic_constraint(planner, robot, task, {})
+    if is_state_planner(planner):
+        check_state_task(planner, robot, task)
 
 
 def _analytic_constraint(planner: str, robot: str | None, task: str, models: dict):
@@ -188,7 +194,9 @@ PLANNERS = MappingProxyType(
         )
     }
     | {display: partial(ompl_projected, name) for display, name in ANALYTIC_PLANNERS.items()}
+    | {name: partial(plan_state, name) for name in STATE_PLANNERS}
 )
 """The planners of the experiments, by name (read-only)."""
 
-__all__ = ["PLANNERS", "ANALYTIC_PLANNERS", "PlannerFunction", "get", "check_task"]
+__all__ = ["PLANNERS", "ANALYTIC_PLANNERS", "STATE_PLANNERS", "PlannerFunction", "get",
+           "check_task"]

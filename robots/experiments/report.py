@@ -13,6 +13,7 @@ import numpy as np
 
 from .config import METRIC_LABELS, PAPER_TABLE1, ExperimentConfig
 from .planner_choice import DEFAULT_PLANNERS, check_records_planners
+from .state_trial import is_state_planner
 
 PAPER_COLUMN = {"cRRT": 0, "mRRT": 1}
 """Each planner the paper has -> its column in :data:`robots.experiments.config.PAPER_TABLE1`
@@ -115,6 +116,47 @@ def violation_rows(
 EXEC_ROW = "Executes start to goal as one motion"
 ERROR_ROW = "Physical end error [mm] (median)"
 TIME_ROW = "Planning time [s]"
+DURATION_ROW = "Motion duration [s]"
+"""The row of the executed motions' mean duration (shown when a stateful planner runs)."""
+
+
+def demonstration_duration(setup: dict) -> float | None:
+    """The duration of a task's first (training) demonstration [s], from its setup as JSON;
+    None where its demonstrations cannot be read again (a task built in memory)."""
+    from ..demonstrations import as_task
+
+    if not setup.get("source"):
+        return None
+    demos = as_task(setup["source"]).demonstrations
+    first = (setup.get("trajectories") or [0])[0]
+    return (len(demos.trajectories[first]) - 1) * float(demos.dt)
+
+
+def motion_durations(records: list[dict], tasks, planners, setups: dict, execution=None) -> dict:
+    """{(task, planner): mean "motion duration [s]" over its successful trials, or None}
+    (:func:`robots.experiments.phase.motion_duration`: a stateful record's segments x segment
+    time; a quasi-static record's path timed for execution as ``execution`` (default
+    :class:`~robots.sim.ExecutionConfig`) times it, the final hold excluded). A quasi-static
+    record of a robot without a stateful evaluator has none (None)."""
+    from ..registry import registry
+    from .phase import motion_duration
+
+    reg, robots, out = registry(), {}, {}
+    for t in tasks:
+        drv = reg.driver(setups[t].get("robot"))
+        for p in planners:
+            vals = []
+            for r in records:
+                if r["task"] != t or r["planner"] != p or not r["success"]:
+                    continue
+                if r.get("motion_duration_s") is None and not callable(
+                        getattr(drv, "stateful_evaluator", None)):  # fmt: skip
+                    continue
+                if r.get("motion_duration_s") is None and drv.name not in robots:
+                    robots[drv.name] = drv.load()
+                vals.append(motion_duration(r, robots.get(drv.name), execution))
+            out[(t, p)] = float(np.mean(vals)) if vals else None
+    return out
 
 
 def table_markdown(
@@ -123,6 +165,7 @@ def table_markdown(
     planners: tuple[str, ...] = DEFAULT_PLANNERS,
     setups: dict | None = None,
     failures: list[dict] | tuple = (),
+    durations: dict | None = None,
 ) -> str:
     """The layout of seed Table 1, one column per task and planner (in ``planners``' order):
     our mean +- std over successful trials, the paper's value in brackets where the paper has
@@ -135,6 +178,8 @@ def table_markdown(
     known-constraint violation rows (:func:`violation_rows`; ``setups``: the results' setups as
     JSON, for the demonstrations' own); and the mean planning time. ``failures``: trials whose
     worker raised (``{"task", "planner", ...}``), counted in the successful-trials row.
+    ``durations``: :func:`motion_durations`, shown as the "motion duration [s]" row (the
+    demonstrations' own durations in its label, from ``setups``); None: no such row.
 
     Raises:
         RobotError: a record of a planner not in ``planners`` (it would vanish from the table).
@@ -165,6 +210,12 @@ def table_markdown(
     if any("executable" in r for r in records):
         lines.append(f"| {EXEC_ROW} | " + " | ".join(execd) + " |")
         lines.append(f"| {ERROR_ROW} | " + " | ".join(err) + " |")
+    if durations is not None:
+        demo = [(t, demonstration_duration((setups or {}).get(t, {}))) for t in tasks]
+        demo = "; ".join(f"{t} {d:.2f}" for t, d in demo if d is not None) or "n/a"
+        cells = [durations.get((t, p)) for t in tasks for p in planners]
+        lines.append(f"| {DURATION_ROW} (mean; demonstrations: {demo}) | "
+                     + " | ".join("n/a" if v is None else f"{v:.2f}" for v in cells) + " |")
     lines += violation_rows(records, tasks, planners, setups)
     wall = []
     for t in tasks:
@@ -332,7 +383,10 @@ def write_set(results: dict, cfg: ExperimentConfig, rs, t0: float | None = None)
     rs.write_text("trials.csv", trials_csv(records))
     planners = cfg.planners
     failures = results.get("failures") or []
-    table = table_markdown(records, tasks, planners, results["setups"], failures)
+    durations = None
+    if any(is_state_planner(p) for p in planners):
+        durations = motion_durations(records, tasks, planners, results["setups"], cfg.execution)
+    table = table_markdown(records, tasks, planners, results["setups"], failures, durations)
     rs.write_text("table1.md", table + "\n")
     rel = {p: relative_changes(records, tasks, cfg.baseline, p) for p in planners if p != cfg.baseline}
     bar_chart(records, tasks, rs.path("bars.png"), planners)
@@ -434,6 +488,44 @@ def _findings(records: list[dict], cfg: ExperimentConfig) -> list[str]:
     return out
 
 
+def state_planner_notes(planners) -> list[str]:
+    """The report's section on what the paper has and does not have, for a run with the
+    stateful planners."""
+    state = [p for p in planners if is_state_planner(p)]
+    paper = [p for p in planners if p in PAPER_COLUMN]
+    return [
+        "## What the paper has and does not have",
+        "",
+        "- The paper has the five metric rows (path length, samples, tree size, invalid "
+        "samples, smoothness) for cRRT and mRRT on step, kick and backstep: its values are in "
+        "brackets"
+        + (f" (here for {', '.join(paper)})." if paper else "; no planner of this run has any."),
+        "- It has no row of successful trials, executions, physical end error, planning time "
+        f"or \"{DURATION_ROW.lower()}\".",
+        f"- It has no stateful planner ({', '.join(state)}): planning in phase space is its "
+        "closing future work (\"augment the space with velocity and acceleration information\"; "
+        "issue 24, docs/phase.md). Their cells have no paper values.",
+        "- What a stateful planner's cells count: a vertex is the full MuJoCo state one segment "
+        "(`segment_time_s` in the records) reached from its parent's state, with no re-placement and no "
+        "settling; path length is vertices, tree size states, samples the evaluated segments "
+        "plus the goal's holds and the one-segment goal connections, invalid samples the "
+        "segments that failed a threshold (the quasi-static evaluator's, or a capture point "
+        "outside the support at the segment's end).",
+        "- Their goal is the quasi-static planners' (the same configuration, tolerance and "
+        "end support), reached only if the robot then comes to rest in a 0.5 s hold. "
+        "\"Executes\": the path's commands replayed as one continuous simulation from its "
+        "root reproduce every vertex state bit for bit, and the hold passes; the end error is "
+        "taken after that hold.",
+        f"- \"{DURATION_ROW}\": a stateful path's segments x the segment time (the plan is "
+        "the motion, the hold excluded); a quasi-static path's timing for execution "
+        "(`robots.sim.time_path` with this run's execution settings, uncompensated, the "
+        "final hold excluded). The label gives each task's demonstration duration.",
+        "- Not in this table: the walk to a placement in the world (`benchmarks/bench_phase.py "
+        "walk`) and the quasi-static paths played at the demonstration's speed "
+        "(`bench_phase.py quasi`); docs/phase.md has both.",
+    ]
+
+
 def numerics_line(results: dict) -> str:
     """One line: the numerics mode and CPU of a run, and its models' tensor hashes."""
     n = results.get("numerics") or {}
@@ -498,6 +590,8 @@ def _report_text(results, cfg, table, rel, strips) -> str:
             lines.append(f"- {f['task']} {f['planner']} trial {f['trial']}: {last}")
         lines.append("")
     lines += _findings(records, cfg)
+    if any(is_state_planner(p) for p in planners):
+        lines += [""] + state_planner_notes(planners)
     for p, r in rel.items():
         lines += [""] + ([f"{p} versus {base}:", ""] if len(rel) > 1 else [])
         lines += [

@@ -16,6 +16,8 @@ from torchmanifold import numerics
 
 from ..runner import Job, ResultSet, RunnerConfig, run_jobs
 from .config import ExperimentConfig
+from .state_trial import is_state_planner
+from .state_trial import prepare as prepare_state
 from .trial import TaskSetup, TrialWorker, prepare_task, task_driver
 
 
@@ -47,8 +49,8 @@ def make_jobs(cfg: ExperimentConfig, setups: dict[str, TaskSetup]) -> list[Job]:
 def prepare(
     cfg: ExperimentConfig, robots: dict | None = None, progress: bool = False
 ) -> dict[str, TaskSetup]:
-    """Each task's setup, keyed by task name (trains or loads the cached manifolds), on the
-    robot each task names.
+    """Each task's setup, keyed by task name (trains or loads the cached manifolds, and the
+    phase manifolds where a stateful planner runs), on the robot each task names.
 
     Args:
         cfg: the experiment's settings.
@@ -71,6 +73,11 @@ def prepare(
             bound_margin=cfg.bound_margin,
             bound_floor=cfg.bound_floor,
         )
+        if any(is_state_planner(p) for p in cfg.planners):
+            if progress:
+                print(f"preparing task {t} for the stateful planners (its phase manifold)",
+                      flush=True)  # fmt: skip
+            prepare_state(s, robots[drv.name])  # trained here once, loaded by the workers
         setups[s.task] = s
     return setups
 

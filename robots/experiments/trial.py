@@ -32,7 +32,7 @@ from ..exceptions import RobotError
 from ..registry import RobotDriver, registry
 from ..runner import Job, Worker
 from ..sim import EndSupport, ExecutionConfig, RolloutConfig, swing_position
-from . import planner_registry
+from . import planner_registry, state_trial
 from .cache import load_or_train
 from .planner_settings import BACKENDS, SAMPLINGS, PlannerSettings  # noqa: F401  (re-exported)
 
@@ -401,6 +401,10 @@ def run_trial(
         For a task with a known constraint (the robot's driver measures one) also
         ``violation`` ({quantity: {"max", "mean"}} along the path; None without a path), and
         the driver's own execution fields (e.g. ``tracking_error_rad``, ``exec_violation``).
+        A stateful planner's record (``cRRT-state``, ``mRRT-state``) also has
+        ``segment_time_s``, ``motion_duration_s``, ``replay_exact`` and ``goal_reason``, its
+        ``step_size`` is the state planners' step, and its execution is its own plan replayed
+        (:func:`robots.experiments.state_trial.execution_fields`).
 
     Raises:
         RobotError: an unknown planner, a bad seed or goal.
@@ -422,7 +426,8 @@ def run_trial(
         t(setup.upper),
         names=tuple(robot.planning_joints),
     )
-    result = plan(problem, evaluator, setup, settings, seed, {} if models is None else models)
+    models = {} if models is None else models
+    result = plan(problem, evaluator, setup, settings, seed, models)
     m = result.metrics
     rec = {
         "task": setup.task,
@@ -454,7 +459,13 @@ def run_trial(
     measured = drv.measure(robot, setup.task, path)  # None: no known constraint
     if measured is not None:
         rec["violation"] = measured if result.success else None
-    if execution is not None:
+    stateful = state_trial.is_state_planner(planner)  # the plan is the motion
+    if stateful:
+        rec.update(state_trial.record_fields(result, setup, evaluator, models, settings))
+    if execution is not None and stateful:
+        rec.update(state_trial.execution_fields(result, rec, setup, robot, evaluator, models,
+                                                goal_q, target))  # fmt: skip
+    elif execution is not None:
         rec.update(_execute(setup, result, robot, evaluator, execution, goal_q, target, drv))
     return json.loads(json.dumps(rec))  # plain JSON types (no numpy scalars)
 

@@ -62,6 +62,15 @@ class KHR2HVDriver:
             raise RobotError(f"bad rollout settings {sorted(d)}: {e}") from None
         return RolloutEvaluator(robot, cfg)
 
+    def stateful_evaluator(self, robot, task: str, thresholds=None):
+        """The task's evaluator of the stateful planners (cRRT-state, mRRT-state): a
+        :class:`robots.sim.StatefulRollout` with the KHR-2HV's segment time
+        (:mod:`robots.khr2hv.stateful`); ``thresholds``: the quasi-static evaluator's
+        :class:`~robots.sim.RolloutConfig` (default: the quasi-static trials')."""
+        from .stateful import stateful_evaluator
+
+        return stateful_evaluator(robot, thresholds=thresholds)
+
     def task_point(self, robot, q, stance: str | None):
         from ..sim import swing_position
 

@@ -28,6 +28,9 @@ CASES = [
     (["table1", "--workers", "x"], "--workers: expected an integer >= 1"),
     (["table1", "--backend", "slurm"], "invalid choice: 'slurm'"),
     (["table1", "--out", "{user}"], "not a result set"),
+    (["table1", "--planners", "mrrt-state", "--tasks", "carry", "--out", "{new}"],
+     "planner 'mRRT-state' plans in phase space on a stateful physics evaluator, but task "
+     "'carry': robot 'arm' has none"),
     (["goals", "--trials", "-3"], "--trials: expected an integer >= 1"),
     (["goals", "--tasks", "walk"], "invalid choice: 'walk'"),
     (["goals", "--holdout", "kick"], "expected TASK=V1,V2,..."),

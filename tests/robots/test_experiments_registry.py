@@ -96,8 +96,9 @@ def test_generate_raises_robot_error(monkeypatch, robot):
         gen.generate(robot, task, seed=0, evaluator=object())
 
 
-def test_the_viewer_offers_every_registered_planner():
-    from robots.experiments.planner_registry import PLANNERS
+def test_the_viewer_offers_every_registered_planner_but_the_stateful_ones():
+    """The viewer executes a found path quasi-statically; a stateful plan is its own motion."""
+    from robots.experiments.planner_registry import PLANNERS, STATE_PLANNERS
     from robots.viewer.config import PLANNER_NAMES
 
-    assert sorted(PLANNER_NAMES) == sorted(PLANNERS)
+    assert sorted(PLANNER_NAMES) == sorted(set(PLANNERS) - set(STATE_PLANNERS))

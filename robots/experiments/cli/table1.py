@@ -76,6 +76,8 @@ def _add_table1_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _table1_check(args) -> None:
+    from ...exceptions import RobotError
+
     if args.address is not None and args.runner != "ray":
         raise UsageError("--address needs --runner ray")
     if args.runner == "ray":
@@ -89,8 +91,16 @@ def _table1_check(args) -> None:
     dup = sorted({t for t in tasks if tasks.count(t) > 1})
     if dup:
         raise UsageError(f"--tasks names {dup} more than once")
-    for t in tasks:
-        load_demos(t)  # a damaged or foreign file is a bad argument
+    robots = [load_demos(t).robot for t in tasks]  # a damaged or foreign file: a bad argument
+    from ..state_trial import check_task, is_state_planner
+
+    for p in args.planners or ():  # e.g. a stateful planner on a robot without physics state
+        if is_state_planner(p):
+            for t, robot in zip(tasks, robots, strict=True):
+                try:
+                    check_task(p, robot, t)
+                except RobotError as e:
+                    raise UsageError(str(e)) from None
 
 
 def parse(argv: list[str] | None = None):
@@ -124,11 +134,11 @@ def _table1_config(args):
 
 
 def _table1(args) -> int:
+    _table1_check(args)  # before torch and MuJoCo load
     from ...exceptions import RobotError
     from ...runner import OutputDirError, RunInterrupted, RunnerConfig
     from ..table1 import run
 
-    _table1_check(args)
     try:
         cfg = _table1_config(args)
         runner = RunnerConfig(backend=args.runner, workers=args.workers, address=args.address)
