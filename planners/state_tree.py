@@ -148,6 +148,12 @@ class StateTreeConfig:
             takes the vertex the goal rates closest (among those not yet flowed from),
             projects its own phase point and sends it on by the flow: it follows the
             demonstrations' velocity field from the most promising state.
+        goal_steering: where the goal has a ``target_for(state) -> (D,) or None`` method (a
+            goal in the world, whose configuration depends on where the robot is: e.g. the leg
+            IK that lands a swing foot on its placement), a goal-biased step from a vertex
+            aims at that vertex's own target (its goal point (q, 0) in phase features), not
+            at :attr:`StateGoal.target` (the fallback where it answers None). The step is
+            straight, as every goal-biased step without ``project_goal_steps``.
     """
 
     step_size: float = 0.1
@@ -165,6 +171,7 @@ class StateTreeConfig:
     project_goal_steps: bool = True
     goal_nearest: str = "features"
     flow_bias: float = 0.0
+    goal_steering: bool = True
 
     def __post_init__(self) -> None:
         for name in ("step_size", "sampling_noise"):
@@ -198,6 +205,9 @@ class StateTreeConfig:
         fb = self.flow_bias
         if isinstance(fb, bool) or not isinstance(fb, int | float) or not 0 <= fb <= 1:
             raise InvalidConfigError(f"flow_bias must be in [0, 1]; got {fb!r}")
+        if not isinstance(self.goal_steering, bool):
+            raise InvalidConfigError(f"goal_steering must be True or False; got "
+                                     f"{self.goal_steering!r}")  # fmt: skip
         if self.goal_nearest not in ("features", "goal"):
             raise InvalidConfigError(
                 f"goal_nearest must be 'features' or 'goal'; got {self.goal_nearest!r}"
@@ -340,8 +350,8 @@ class StateTreePlanner:
         v = np.asarray(self.evaluator.velocity(state), dtype=np.float64)
         return np.concatenate([q, self.config.velocity_scale * v])
 
-    def _goal_point(self) -> np.ndarray:
-        q = np.asarray(self.goal.target, dtype=np.float64)
+    def _goal_point(self, q=None) -> np.ndarray:
+        q = np.asarray(self.goal.target if q is None else q, dtype=np.float64)
         if not self._phase:
             return q.copy()
         v = np.asarray(getattr(self.goal, "target_velocity", np.zeros(self._dim)), float)
@@ -391,6 +401,7 @@ class StateTreePlanner:
             and cfg.flow_time is not None
         )
         gdist[0] = a0.distance
+        steer = getattr(goal, "target_for", None) if cfg.goal_steering else None
         if a0.reached:
             status, end, goal_reason = PlanStatus.SUCCESS, "within tolerance", a0.reason
         while status is not PlanStatus.SUCCESS and iters < cfg.max_iterations:
@@ -434,6 +445,11 @@ class StateTreePlanner:
                 else:
                     near = int(np.argmin(dist2))
                 dist = math.sqrt(float(dist2[near]))
+                if toward_goal and steer is not None:  # the goal's target from this state
+                    q_goal = steer(states[near])
+                    if q_goal is not None:
+                        x = self._goal_point(q_goal)
+                        dist = float(np.linalg.norm(x - fmat[near]))
                 if dist <= 1e-12:
                     n_degen += 1
                     continue

@@ -242,15 +242,21 @@ without flow iterations none of 3 hard seeds did)."""
 
 
 def world_goal(setup: PhaseTask, rollout: StatefulRollout, robot, task=None,
-               tolerance: float = 0.01) -> WorldPlacementGoal:  # fmt: skip
+               tolerance: float = 0.01, restep_cost: bool = True,
+               ) -> WorldPlacementGoal:  # fmt: skip
     """The walk that travels: both soles where the task's first demonstration, played in
     physics, puts them (:func:`demonstration_placement`), each within ``tolerance`` [m], at
-    rest in the task's end support; the goal bias steers to its last configuration."""
+    rest in the task's end support. The goal bias steers a swing sole onto its placement
+    (:meth:`~robots.sim.state_goals.WorldPlacementGoal.target_for`), else to the
+    demonstration's last configuration. ``restep_cost``: the planner's measure of progress
+    charges a sole planted off its mark a step again (the goal's ``start``: where the
+    demonstration starts them); False: the plain root sum of squares of the errors."""
     from ..sim.support import Support
 
     feet = demonstration_placement(robot, setup.task if task is None else task)
+    start = feet["start"] if restep_cost else None
     return WorldPlacementGoal(rollout, feet[Support.LEFT], feet[Support.RIGHT], setup.goal,
-                              tolerance, setup.end_support or "double")  # fmt: skip
+                              tolerance, setup.end_support or "double", start)  # fmt: skip
 
 
 def configuration_goal(

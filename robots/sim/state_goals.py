@@ -92,8 +92,13 @@ class WorldPlacementGoal(_HeldGoal):
     """Put both soles' centres within ``tolerance`` of world positions (x, y; the soles must
     be down, which the hold's support check decides) and come to rest in ``end_support``.
 
-    The distance is the root sum of squares of the two feet's horizontal errors [m] (a
-    measure of progress for both feet); reached needs each within ``tolerance``.
+    Reached needs each sole within ``tolerance`` at the state, then the hold. The distance
+    (the planner's measure of progress, which ranks vertices) is the root sum of squares of
+    the two feet's horizontal errors [m]; with ``start`` (where the soles stood), a sole that
+    has stepped (moved more than ``tolerance`` from its start), is down and lies outside
+    ``tolerance`` adds its whole step (its placement's distance from its start) to its
+    error: a planted miss costs a step again, so a vertex that has put one foot down off its
+    mark does not outrank one still on the way to a good landing.
 
     Args:
         rollout: the stateful evaluator.
@@ -101,9 +106,12 @@ class WorldPlacementGoal(_HeldGoal):
         q: (dim,) the configuration the goal bias steers toward (the demonstration's end).
         tolerance: per foot [m], > 0.
         end_support: default "double".
+        start: {side: (2,) or (3,) world position} of the soles at the start, or None (the
+            distance is the plain root sum of squares).
     """
 
-    def __init__(self, rollout, left, right, q, tolerance: float = 0.01, end_support="double"):
+    def __init__(self, rollout, left, right, q, tolerance: float = 0.01, end_support="double",
+                 start=None):  # fmt: skip
         super().__init__(rollout, end_support)
         self.feet = {}
         for side, p in ((Support.LEFT, left), (Support.RIGHT, right)):
@@ -111,20 +119,75 @@ class WorldPlacementGoal(_HeldGoal):
             if a.shape not in ((2,), (3,)) or not np.isfinite(a).all():
                 raise InvalidConfigurationError(f"{side} placement must be finite (2,) or (3,)")
             self.feet[side] = a[:2].copy()
+        self.start = None
+        if start is not None:
+            self.start = {}
+            for side in (Support.LEFT, Support.RIGHT):
+                a = np.asarray(start[side] if side in start else start[str(side)],
+                               dtype=np.float64).reshape(-1)  # fmt: skip
+                if a.shape not in ((2,), (3,)) or not np.isfinite(a).all():
+                    raise InvalidConfigurationError(f"{side} start must be finite (2,) or (3,)")
+                self.start[side] = a[:2].copy()
         if not (isinstance(tolerance, int | float) and np.isfinite(tolerance) and tolerance > 0):
             raise InvalidConfigurationError(f"tolerance must be a number > 0; got {tolerance!r}")
         self.tolerance = float(tolerance)
         self.target = np.asarray(rollout.robot.check(q, "goal"), dtype=np.float64).copy()
         self.target_velocity = np.zeros_like(self.target)
+        self._ik = None
+
+    def target_for(self, state) -> np.ndarray | None:
+        """(dim,) the configuration that lands the swing sole on its placement from ``state``,
+        or None (then the goal bias aims at :attr:`target`): with exactly one sole on the
+        ground, the leg IK (:class:`robots.sim.LegIK`, soles parallel to the root body) of the
+        stance sole where it is and the swing sole above its placement (x, y), at the stance
+        sole's height plus the lesser of its present height and its horizontal distance to
+        the placement, so that it comes down as it arrives. None in double or no support, or
+        where the IK finds no configuration within the joint limits."""
+        from ..exceptions import RobotError
+
+        down = self.rollout.contacts(state)
+        if sum(down.values()) != 1:
+            return None
+        stance = next(s for s, v in down.items() if v)
+        swing = next(s for s, v in down.items() if not v)
+        sites = self.rollout.sites(state)
+        p_st, p_sw = sites[stance], sites[swing]
+        horizontal = float(np.linalg.norm(p_sw[:2] - self.feet[swing]))
+        height = min(max(float(p_sw[2] - p_st[2]), 0.0), horizontal)
+        want = np.array([*self.feet[swing], p_st[2] + height])
+        pos, rot = self.rollout.root_frame(state)
+        targets = {stance: rot.T @ (p_st - pos), swing: rot.T @ (want - pos)}
+        if self._ik is None:
+            from .ik import LegIK
+
+            self._ik = LegIK(self.rollout.robot)
+        try:
+            q = self._ik.solve(np.stack([targets[Support.LEFT], targets[Support.RIGHT]]),
+                               self.rollout.configuration(state))  # fmt: skip
+        except RobotError:
+            return None
+        return q
 
     def errors(self, state) -> dict:
         """{side: horizontal error of that sole [m]}."""
         sites = self.rollout.sites(state)
         return {s: float(np.linalg.norm(sites[s][:2] - p)) for s, p in self.feet.items()}
 
+    def distance(self, state, err: dict | None = None) -> float:
+        """The measure of progress of a state [m] (see the class docstring)."""
+        err = self.errors(state) if err is None else err
+        cost = dict(err)
+        if self.start is not None and max(err.values()) > self.tolerance:
+            sites, down = self.rollout.sites(state), self.rollout.contacts(state)
+            for side, e in err.items():
+                moved = float(np.linalg.norm(sites[side][:2] - self.start[side]))
+                if down[side] and e > self.tolerance and moved > self.tolerance:
+                    cost[side] = e + float(np.linalg.norm(self.feet[side] - self.start[side]))
+        return float(np.hypot(*cost.values()))
+
     def assess(self, state) -> GoalAssessment:
         err = self.errors(state)
-        d = float(np.hypot(*err.values()))
+        d = self.distance(state, err)
         if max(err.values()) > self.tolerance:
             return GoalAssessment(d, False, "not within tolerance")
         return self._held(state, d)

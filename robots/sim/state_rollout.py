@@ -199,6 +199,26 @@ class StatefulRollout:
         mujoco.mj_kinematics(self.robot.model, d)
         return {s: d.site_xpos[sid].copy() for s, sid in self.robot.sites.items()}
 
+    def contacts(self, state) -> dict:
+        """{side: whether that sole touches the ground} in a state (its touch sensor above the
+        thresholds' support force, as the segments judge support)."""
+        m, d = self.robot.model, self._scratch
+        mujoco.mj_setState(m, d, np.asarray(state), INTEGRATION)
+        mujoco.mj_forward(m, d)
+        force = self.config.thresholds.support.force
+        touch = {Support.LEFT: "l_touch", Support.RIGHT: "r_touch"}
+        return {side: bool(d.sensordata[self._s[k]][0] > force) for side, k in touch.items()}
+
+    def root_frame(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """((3,) position, (3, 3) rotation) of the floating root body in the world in a state:
+        a world point p lies at ``rotation.T @ (p - position)`` in the root frame (the frame of
+        :class:`robots.sim.LegIK`) [m]."""
+        m, d = self.robot.model, self._scratch
+        mujoco.mj_setState(m, d, np.asarray(state), INTEGRATION)
+        mujoco.mj_kinematics(m, d)
+        b = self.robot.root_body
+        return d.xpos[b].copy(), d.xmat[b].reshape(3, 3).copy()
+
     # -- segments ----------------------------------------------------------------------------
     def commands(self, state, q_target) -> np.ndarray:
         """(n_steps, nu) servo commands of a segment from ``state`` toward ``q_target``."""
