@@ -156,3 +156,37 @@ def test_an_unknown_state_planner_is_refused_before_any_work(rollout):
 
     with pytest.raises(RobotError, match="unknown stateful planner 'mRRT-states'"):
         state_planner("mRRT-states", None, rollout, None, 0)
+
+
+def test_a_sole_planted_off_its_mark_costs_its_step_again(rollout):
+    root = rollout.root_state()
+    sites = rollout.sites(root)
+    left, right = sites[Support.LEFT], sites[Support.RIGHT]
+    start = {Support.LEFT: left - [0.02, 0, 0], Support.RIGHT: right}  # the left has stepped
+    g = WorldPlacementGoal(rollout, left + [0.03, 0, 0], right + [0.04, 0, 0],
+                           rollout.configuration(root), start=start)  # fmt: skip
+    # left: planted 30 mm off after a 20 mm step, charged its whole 50 mm step again; the
+    # right has not stepped yet: its 40 mm as they are
+    assert g.assess(root).distance == pytest.approx(np.hypot(0.03 + 0.05, 0.04))
+    assert g.errors(root)[Support.LEFT] == pytest.approx(0.03)  # the verdict's measure
+
+
+def test_the_goal_bias_lands_a_swing_sole_on_its_placement(rollout, robot, kick):
+    from robots.sim import LegIK
+
+    s = rollout.root_state()
+    for k in range(8, 64, 8):  # the kick lifts the left sole off the ground
+        s = rollout.expand(s, kick[k]).state
+        if rollout.contacts(s) == {Support.LEFT: False, Support.RIGHT: True}:
+            break
+    else:
+        pytest.fail("the kick never stood on the right sole alone")
+    sites = rollout.sites(s)
+    want = sites[Support.LEFT][:2] + [0.01, 0.005]
+    g = WorldPlacementGoal(rollout, want, sites[Support.RIGHT], kick[-1])
+    q = g.target_for(s)
+    pos, rot = rollout.root_frame(s)
+    soles = pos + LegIK(robot).sole_positions(q) @ rot.T  # (2, 3) in the world
+    assert soles[0][:2] == pytest.approx(want, abs=1e-6)  # the swing sole over its mark
+    assert soles[1] == pytest.approx(sites[Support.RIGHT], abs=1e-6)  # the stance one stays
+    assert g.target_for(rollout.root_state()) is None  # double support: the fixed target

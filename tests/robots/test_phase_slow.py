@@ -33,12 +33,6 @@ def test_mrrt_state_kicks_at_the_demonstrations_speed(robot, rollout, tmp_path_f
     assert max(r["motion_duration_s"] for r in ok) <= 1.5 * setup.duration
 
 
-@pytest.mark.xfail(
-    reason="the issue asks >= 8 of 10; measured 7 of 10 (pinned numerics, 5000 iterations): "
-    "seeds 7-9 stall 16-39 mm from the placement (issue 24 open); strict, so that reaching "
-    "it fails here until the mark is removed",
-    strict=True,
-)
 def test_mrrt_state_walks_to_a_world_placement(robot, rollout, tmp_path_factory):
     setup = phase.prepare_phase_task("walk", tmp_path_factory.mktemp("cache"), robot,
                                      rollout.segment_time)  # fmt: skip
