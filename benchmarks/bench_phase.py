@@ -16,7 +16,8 @@ demonstration's. ``quasi``: the quasi-static cRRT and mRRT on the same task (the
 Table 1 makes them, executed with the default timing), their executed durations, and whether
 the same paths execute when timed to the demonstration's duration. ``walk``: the walk's goal as
 a world placement of both soles (where the demonstration, played in physics, puts them),
-distance travelled and per-foot error.
+distance travelled and per-foot error (at the path's last vertex: the reached placement, or
+for a trial that did not reach it the vertex its goal rated best).
 """
 
 from __future__ import annotations
@@ -82,7 +83,7 @@ def kick_or_walk(args) -> dict:
                                     world=args.walk)  # fmt: skip
             rec = phase.run_state_trial(p, rollout)
             res = rec.pop("_result")
-            if args.walk and res.success:
+            if args.walk:  # at the path's last vertex: the goal, or the best vertex found
                 end = rollout.sites(res.states[-1])
                 err = goal.errors(res.states[-1])
                 rec["foot_error_mm"] = {str(s): 1e3 * e for s, e in err.items()}

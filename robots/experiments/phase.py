@@ -237,8 +237,9 @@ def state_planner(
 
 WORLD_FLOW_BIAS = 0.5
 """mRRT-state's flow iterations toward a world goal (measured on the walk, 10 seeds, 5000
-iterations, pinned numerics: 0.5 reached the placement in 7, 0.3 (3000 iterations) in 5;
-without flow iterations none of 3 hard seeds did)."""
+iterations, pinned numerics, before the swing-sole steering and the re-step cost: 0.5 reached
+the placement in 7, 0.3 (3000 iterations) in 5; without flow iterations none of 3 hard seeds
+did. With both: 9 of 10, pinned and native; docs/phase.md)."""
 
 
 def world_goal(setup: PhaseTask, rollout: StatefulRollout, robot, task=None,
