@@ -14,7 +14,9 @@ The planner knows nothing of physics. It talks to two robot-side objects:
   from a state toward a configuration target), ``configuration(state)`` (D,) and
   ``velocity(state)`` (D,);
 - a :class:`StateGoal`: ``target`` (D,) the configuration the goal bias aims at (with
-  ``target_velocity`` for a phase-space planner) and ``assess(state) -> GoalAssessment``.
+  ``target_velocity`` for a phase-space planner) and ``assess(state) -> GoalAssessment``;
+  optionally ``target_for(state) -> (D,) or None``, the goal bias's target from a given state
+  (``StateTreeConfig.goal_steering``).
 
 Vertices live in a *feature space*: the configuration q (cRRT-state) or the phase point
 (q, tau * qdot) (mRRT-state with a velocity-augmented manifold), tau the time scale
@@ -151,9 +153,9 @@ class StateTreeConfig:
         goal_steering: where the goal has a ``target_for(state) -> (D,) or None`` method (a
             goal in the world, whose configuration depends on where the robot is: e.g. the leg
             IK that lands a swing foot on its placement), a goal-biased step from a vertex
-            aims at that vertex's own target (its goal point (q, 0) in phase features), not
-            at :attr:`StateGoal.target` (the fallback where it answers None). The step is
-            straight, as every goal-biased step without ``project_goal_steps``.
+            aims at that vertex's own target (with the goal's ``target_velocity`` in phase
+            features), not at :attr:`StateGoal.target` (the fallback where it answers None);
+            it is stepped as any goal-biased step. False: always :attr:`StateGoal.target`.
     """
 
     step_size: float = 0.1
@@ -448,6 +450,12 @@ class StateTreePlanner:
                 if toward_goal and steer is not None:  # the goal's target from this state
                     q_goal = steer(states[near])
                     if q_goal is not None:
+                        q_goal = np.asarray(q_goal, dtype=np.float64)
+                        if q_goal.shape != (self._dim,) or not np.isfinite(q_goal).all():
+                            raise InvalidProblemError(
+                                f"goal.target_for must return None or a finite "
+                                f"({self._dim},) vector; got shape {q_goal.shape}"
+                            )
                         x = self._goal_point(q_goal)
                         dist = float(np.linalg.norm(x - fmat[near]))
                 if dist <= 1e-12:

@@ -137,3 +137,39 @@ def test_a_box_of_the_wrong_size_and_a_manifold_sampler_without_manifold_are_ref
                          StateTreeConfig(sampling="manifold"))  # fmt: skip
     with pytest.raises(InvalidConfigError, match="expand"):
         StateTreePlanner(ROOT, ToyGoal([1, 1], 0.1), LO, HI, object())
+
+
+class SteeredGoal(ToyGoal):
+    """A goal whose bias aims, from every state, at a point 0.05 beside the goal (a target
+    that depends on the state, as a swing foot's landing does)."""
+
+    def __init__(self, q, tol, answer=None):
+        super().__init__(q, tol)
+        self.asked, self.answer = 0, answer
+
+    def target_for(self, state):
+        self.asked += 1
+        return self.target + [0.05, 0.0] if self.answer is None else self.answer
+
+
+def test_goal_biased_steps_aim_at_the_goals_target_from_their_state():
+    goal = SteeredGoal([1.0, 1.0], 0.08)
+    cfg = StateTreeConfig(step_size=0.1, goal_bias=1.0, max_iterations=40, seed=0)
+    res = StateTreePlanner(ROOT, goal, LO, HI, ToyServo(), cfg).solve()
+    assert goal.asked == res.metrics.iterations  # every iteration is goal-biased
+    # each step goes straight toward the steered point: the targets lie on the line to it
+    aim = np.array([1.05, 1.0])
+    first = res.targets[0]
+    assert np.allclose(first / np.linalg.norm(first), aim / np.linalg.norm(aim))
+    off = StateTreeConfig(step_size=0.1, goal_bias=1.0, max_iterations=40, seed=0,
+                          goal_steering=False)  # fmt: skip
+    plain = SteeredGoal([1.0, 1.0], 0.08)
+    StateTreePlanner(ROOT, plain, LO, HI, ToyServo(), off).solve()
+    assert plain.asked == 0
+
+
+def test_a_steered_target_of_the_wrong_shape_is_refused_naming_it():
+    goal = SteeredGoal([1.0, 1.0], 0.08, answer=np.zeros(3))
+    cfg = StateTreeConfig(step_size=0.1, goal_bias=1.0, max_iterations=5, seed=0)
+    with pytest.raises(InvalidProblemError, match=r"target_for must return None or a finite"):
+        StateTreePlanner(ROOT, goal, LO, HI, ToyServo(), cfg).solve()
