@@ -114,12 +114,15 @@ def prepare_phase_task(
     speed_up: float = 1.3,
     bound_margin: float = 0.5,
     bound_floor: float = 0.1,
+    trajectories=None,
 ) -> PhaseTask:
     """Train (or load) the task's configuration and phase manifolds; derive the steps.
 
     The steps make one segment cover ``speed_up`` times the demonstrations' mean
     displacement over one ``segment_time``: a path no longer than the demonstration in
-    configuration space then moves ``speed_up`` times as fast.
+    configuration space then moves ``speed_up`` times as fast. ``trajectories``: indices of
+    the demonstrations to use (train on, take tau, steps and boxes from; the first gives the
+    start, goal and duration); None: all.
     """
     from .trial import sampling_box
 
@@ -129,6 +132,12 @@ def prepare_phase_task(
     demos = t.demonstrations
     dt = float(demos.dt)
     arrays = [np.asarray(a, dtype=np.float64) for a in demos.trajectories]
+    if trajectories is not None:
+        sel = [int(i) for i in trajectories]
+        if not sel or len(set(sel)) != len(sel) or not all(0 <= i < len(arrays) for i in sel):
+            raise RobotError(f"task {t.name!r}: trajectories must be distinct indices in "
+                             f"[0, {len(arrays)}); got {list(trajectories)!r}")  # fmt: skip
+        arrays = [arrays[i] for i in sel]
     for i, a in enumerate(arrays):
         robot.check(a, name=f"task {t.name!r}, trajectory {i}: sample")
     tau = velocity_scale(arrays, dt)
@@ -228,20 +237,27 @@ def state_planner(
 
 WORLD_FLOW_BIAS = 0.5
 """mRRT-state's flow iterations toward a world goal (measured on the walk, 10 seeds, 5000
-iterations, pinned numerics: 0.5 reached the placement in 7, 0.3 (3000 iterations) in 5;
-without flow iterations none of 3 hard seeds did)."""
+iterations, pinned numerics, before the swing-sole steering and the re-step cost: 0.5 reached
+the placement in 7, 0.3 (3000 iterations) in 5; without flow iterations none of 3 hard seeds
+did. With both: 9 of 10, pinned and native; docs/phase.md)."""
 
 
 def world_goal(setup: PhaseTask, rollout: StatefulRollout, robot, task=None,
-               tolerance: float = 0.01) -> WorldPlacementGoal:  # fmt: skip
+               tolerance: float = 0.01, restep_cost: bool = True,
+               ) -> WorldPlacementGoal:  # fmt: skip
     """The walk that travels: both soles where the task's first demonstration, played in
     physics, puts them (:func:`demonstration_placement`), each within ``tolerance`` [m], at
-    rest in the task's end support; the goal bias steers to its last configuration."""
+    rest in the task's end support. The goal bias steers a swing sole onto its placement
+    (:meth:`~robots.sim.state_goals.WorldPlacementGoal.target_for`), else to the
+    demonstration's last configuration. ``restep_cost``: the planner's measure of progress
+    charges a sole planted off its mark a step again (the goal's ``start``: where the
+    demonstration starts them); False: the plain root sum of squares of the errors."""
     from ..sim.support import Support
 
     feet = demonstration_placement(robot, setup.task if task is None else task)
+    start = feet["start"] if restep_cost else None
     return WorldPlacementGoal(rollout, feet[Support.LEFT], feet[Support.RIGHT], setup.goal,
-                              tolerance, setup.end_support or "double")  # fmt: skip
+                              tolerance, setup.end_support or "double", start)  # fmt: skip
 
 
 def configuration_goal(
