@@ -68,9 +68,10 @@ class CompiledManifold:
                 "CompiledManifold needs a float64 model on the CPU; got "
                 f"{model.theta.dtype} on {model.theta.device} (use model.double().cpu())"
             )
-        from . import _numba
+        from . import _exp, _numba
 
         self._nb = _numba
+        self.inline_exp = _exp.matches_libm()
         self.model = model
         self.projection_config = projection or ProjectionConfig()
         self.snake_config = snake or SnakeConfig()
@@ -94,6 +95,7 @@ class CompiledManifold:
             int(model.constant_feature),
             d,
             dim * float(torch.finfo(torch.float64).eps),  # orthonormalize's rank tolerance
+            self.inline_exp,
         )
         self._anchors = anchors
         self._s = np.ascontiguousarray(s.numpy())

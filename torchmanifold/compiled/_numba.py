@@ -8,7 +8,9 @@ the loops of :class:`~torchmanifold.Projection` and :class:`~torchmanifold.Snake
 Model arrays, passed to every kernel:
     w: (F, D d) ``scale * theta`` reshaped and transposed; centres: (D, K), transposed; csq: (K,)
     squared centre norms;
-    offset: (D,); scale, sigma2: floats; const: 1 with the constant feature; d: manifold dim.
+    offset: (D,); scale, sigma2: floats; const: 1 with the constant feature; d: manifold dim;
+    eps: the rank tolerance; fexp: True to take exp inline (:func:`._exp.exp`, equal to the C
+    library's where ``_exp.matches_libm()``), False to call the C library.
 
 The public kernels allocate their scratch arrays once per call and hand them to the ``_into``
 kernels, which write their results into arrays they are given: a snake evaluates the basis a
@@ -23,6 +25,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._exp import exp
+
 _TINY = float(np.finfo(np.float64).tiny)
 _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 
@@ -34,7 +38,7 @@ def basis_workspace(dim, d, k, f):
 
 
 @njit(**_JIT)
-def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, ws):
+def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws):
     """Orthonormal tangent basis at one point x (D,): Gram-Schmidt of H(x), written to ws[4]
     (D, d) and returned; ws from :func:`basis_workspace`.
 
@@ -58,13 +62,25 @@ def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, ws):
         d2 = (csq[i] + -2.0 * dot[i]) + xsq
         if d2 < 0.0:
             d2 = 0.0
-        phi[i] = math.exp(d2 / den)
+        phi[i] = exp(d2 / den) if fexp else math.exp(d2 / den)
     if const:
         phi[k] = 1.0
+    # hf[row] = sum_i phi[i] w[i, row], summed in index order from 0.0; four terms per pass
+    # over hf (each added in turn, as one term per pass adds them) halve its loads and stores
     hf[:] = 0.0
-    for i in range(f):
-        for row in range(dim * d):
+    rows = dim * d
+    i = 0
+    while i + 4 <= f:
+        p0, p1, p2, p3 = phi[i], phi[i + 1], phi[i + 2], phi[i + 3]
+        for row in range(rows):
+            hf[row] = (
+                ((hf[row] + p0 * w[i, row]) + p1 * w[i + 1, row]) + p2 * w[i + 2, row]
+            ) + p3 * w[i + 3, row]
+        i += 4
+    while i < f:
+        for row in range(rows):
             hf[row] += phi[i] * w[i, row]
+        i += 1
     for c in range(d):
         hn = 0.0
         for r in range(dim):
@@ -91,10 +107,10 @@ def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, ws):
 
 
 @njit(**_JIT)
-def basis(x, w, centres, csq, offset, scale, sigma2, const, d, eps):
+def basis(x, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp):
     """Orthonormal tangent basis (D, d) at one point x (D,), in a new array."""
     ws = basis_workspace(x.shape[0], d, centres.shape[1], w.shape[0])
-    return _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, ws).copy()
+    return _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws).copy()
 
 
 @njit(**_JIT)
@@ -148,7 +164,7 @@ def project_workspace(dim, d, k, f):
 
 
 @njit(**_JIT)
-def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, pws):
+def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, pws):
     """Projection of x (D,) from start (D,) into cur (D,); pcfg = (step_size, cap, atol, rtol,
     max_iter); pws from :func:`project_workspace`.
 
@@ -164,7 +180,7 @@ def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, 
     alpha = step_size
     iters = 0
     for _ in range(max_iter + 1):
-        q = _basis_into(cur, w, centres, csq, offset, scale, sigma2, const, d, eps, ws)
+        q = _basis_into(cur, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws)
         for j in range(dim):
             diff[j] = x[j] - cur[j]
         _coordinates(q, diff, coef)
@@ -188,7 +204,7 @@ def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, 
 
 
 @njit(**_JIT)
-def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg):
+def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg):
     """Projection of x (D,) from start (D,); pcfg = (step_size, cap, atol, rtol, max_iter).
 
     Returns:
@@ -197,7 +213,7 @@ def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcf
     pws = project_workspace(x.shape[0], d, centres.shape[1], w.shape[0])
     cur = np.empty(x.shape[0])
     ok, iters = _project_into(
-        x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, pws
+        x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, pws
     )
     return cur, ok, iters
 
@@ -222,7 +238,7 @@ def snake_workspace(t_pts, dim, d, k, f):
 
 @njit(**_JIT)
 def _snake_into(
-    a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, scfg, path, sws
+    a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, scfg, path, sws
 ):
     """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,),
     written to path (T, D); scfg = (step_size, cap, rtol, n_iter); sws from
@@ -251,7 +267,7 @@ def _snake_into(
             da += (p[j] - anc[j]) ** 2
         start = end if math.sqrt(de) <= math.sqrt(da) else anc
         _project_into(
-            p, start, path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, pws
+            p, start, path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, pws
         )
     step_size, cap, rtol = scfg[0], scfg[1], scfg[2]
     n_iter = int(scfg[3])
@@ -262,7 +278,7 @@ def _snake_into(
             for j in range(dim):
                 g[t, j] = 2.0 * path[t, j] - path[t - 1, j] - path[t + 1, j]
         for t in range(1, t_pts - 1):
-            q = _basis_into(path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, ws)
+            q = _basis_into(path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws)
             _coordinates(q, g[t], coef)
             _lift(q, coef, step_size, step)
             fac = cap / max(_norm(step), cap)
@@ -278,7 +294,7 @@ def _snake_into(
 
 
 @njit(**_JIT)
-def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, scfg):
+def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, scfg):
     """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,);
     scfg = (step_size, cap, rtol, n_iter).
 
@@ -288,7 +304,7 @@ def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, ep
     dim = a.shape[0]
     sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0])
     path = np.empty((s.shape[0], dim))
-    model = (w, centres, csq, offset, scale, sigma2, const, d, eps)
+    model = (w, centres, csq, offset, scale, sigma2, const, d, eps, fexp)
     length, iters = _snake_into(a, b, s, anchors, *model, pcfg, scfg, path, sws)
     return path, length, iters
 
@@ -309,6 +325,7 @@ def nearest(
     const,
     d,
     eps,
+    fexp,
     pcfg,
     scfg,
 ):
@@ -330,7 +347,7 @@ def nearest(
     sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0])
     best_path = np.empty((s.shape[0], dim))
     path = np.empty((s.shape[0], dim))
-    model = (w, centres, csq, offset, scale, sigma2, const, d, eps)
+    model = (w, centres, csq, offset, scale, sigma2, const, d, eps, fexp)
     best = order[0]
     best_len, _ = _snake_into(nodes[best], query, s, anchors, *model, pcfg, scfg, best_path, sws)
     n_snakes = 1
