@@ -98,6 +98,7 @@ class CompiledManifold:
             self.inline_exp,
         )
         self._anchors = anchors
+        self._anchor_cols = np.ascontiguousarray(anchors.T)  # (D, M): the kernels scan columns
         self._s = np.ascontiguousarray(s.numpy())
         self._pcfg = np.array(
             [pc.step_size, pc.max_step * ns, pc.tol * ns, pc.rtol, pc.max_iter], dtype=np.float64
@@ -146,7 +147,7 @@ class CompiledManifold:
             point (D,), converged (tangential residual under tolerance), iterations used.
         """
         x = self._point("x", x)
-        start = self._anchors[self._nb.nearest_row(x, self._anchors)]
+        start = self._anchors[self._nb.nearest_column(x, self._anchor_cols)]
         p, ok, it = self._nb.project(x, start, *self._model, self._pcfg)
         return p, bool(ok), int(it)
 
@@ -162,7 +163,7 @@ class CompiledManifold:
         """
         a, b = self._point("a", a), self._point("b", b)
         path, length, _ = self._nb.snake(
-            a, b, self._s, self._anchors, *self._model, self._pcfg, self._scfg
+            a, b, self._s, self._anchors, self._anchor_cols, *self._model, self._pcfg, self._scfg
         )
         return path, float(length)
 
@@ -185,6 +186,7 @@ class CompiledManifold:
             self.snake_config.n_candidates,
             self._s,
             self._anchors,
+            self._anchor_cols,
             *self._model,
             self._pcfg,
             self._scfg,

@@ -28,6 +28,7 @@ from numba import njit
 from ._exp import exp
 
 _TINY = float(np.finfo(np.float64).tiny)
+_LOSES_RTOL = 1e-9  # far above the rounding of a snake's length and of a chord (1e-14)
 _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 
 
@@ -130,6 +131,33 @@ def nearest_row(x, rows):
 
 
 @njit(**_JIT)
+def _nearest_column(x, cols, dist):
+    """:func:`nearest_row` of x (D,) among the columns of cols (D, M), in its arithmetic (each
+    squared distance summed over j in order from 0.0; the first least on ties; NaN never
+    least), with the M sums running side by side; dist (M,) is scratch."""
+    dist[:] = 0.0
+    for j in range(x.shape[0]):
+        xj = x[j]
+        for i in range(cols.shape[1]):
+            t = xj - cols[j, i]
+            dist[i] += t * t
+    best = 0
+    best_d = np.inf
+    for i in range(dist.shape[0]):
+        if dist[i] < best_d:
+            best_d = dist[i]
+            best = i
+    return best
+
+
+@njit(**_JIT)
+def nearest_column(x, cols):
+    """Index of the column of cols (D, M) nearest to x (D,): :func:`nearest_row` of x among
+    the rows of cols.T, equal to it, faster."""
+    return _nearest_column(x, cols, np.empty(cols.shape[1]))
+
+
+@njit(**_JIT)
 def _norm(v):
     s = 0.0
     for j in range(v.shape[0]):
@@ -164,7 +192,9 @@ def project_workspace(dim, d, k, f):
 
 
 @njit(**_JIT)
-def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, pws):
+def _project_into(
+    x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, pws
+):
     """Projection of x (D,) from start (D,) into cur (D,); pcfg = (step_size, cap, atol, rtol,
     max_iter); pws from :func:`project_workspace`.
 
@@ -231,14 +261,34 @@ def _polyline(path):
 
 
 @njit(**_JIT)
-def snake_workspace(t_pts, dim, d, k, f):
-    """Scratch arrays of one snake: the projection's, then p (D,) and g (T, D)."""
-    return project_workspace(dim, d, k, f), (np.empty(dim), np.empty((t_pts, dim)))
+def snake_workspace(t_pts, dim, d, k, f, m):
+    """Scratch arrays of one snake: the projection's, then p (D,), g (T, D), the distances
+    (M,) to the M anchors and each point's last projection basis (T, D, d)."""
+    scratch = (np.empty(dim), np.empty((t_pts, dim)), np.empty(m), np.empty((t_pts, dim, d)))
+    return project_workspace(dim, d, k, f), scratch
 
 
 @njit(**_JIT)
 def _snake_into(
-    a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, scfg, path, sws
+    a,
+    b,
+    s,
+    anchors,
+    anchor_cols,
+    w,
+    centres,
+    csq,
+    offset,
+    scale,
+    sigma2,
+    const,
+    d,
+    eps,
+    fexp,
+    pcfg,
+    scfg,
+    path,
+    sws,
 ):
     """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,),
     written to path (T, D); scfg = (step_size, cap, rtol, n_iter); sws from
@@ -247,7 +297,7 @@ def _snake_into(
     Returns:
         length, iterations.
     """
-    pws, (p, g) = sws
+    pws, (p, g, dist, last) = sws
     ws, (_, coef, step) = pws
     t_pts = s.shape[0]
     dim = a.shape[0]
@@ -259,7 +309,7 @@ def _snake_into(
     for t in range(1, t_pts - 1):
         p[:] = path[t]
         end = a if s[t] <= 0.5 else b
-        anc = anchors[nearest_row(p, anchors)]
+        anc = anchors[_nearest_column(p, anchor_cols, dist)]
         de = 0.0
         da = 0.0
         for j in range(dim):
@@ -267,8 +317,23 @@ def _snake_into(
             da += (p[j] - anc[j]) ** 2
         start = end if math.sqrt(de) <= math.sqrt(da) else anc
         _project_into(
-            p, start, path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, pws
+            p,
+            start,
+            path[t],
+            w,
+            centres,
+            csq,
+            offset,
+            scale,
+            sigma2,
+            const,
+            d,
+            eps,
+            fexp,
+            pcfg,
+            pws,
         )
+        last[t] = ws[4]  # the basis at the projected point: the first relaxation's, reused
     step_size, cap, rtol = scfg[0], scfg[1], scfg[2]
     n_iter = int(scfg[3])
     length = _polyline(path)
@@ -278,7 +343,12 @@ def _snake_into(
             for j in range(dim):
                 g[t, j] = 2.0 * path[t, j] - path[t - 1, j] - path[t + 1, j]
         for t in range(1, t_pts - 1):
-            q = _basis_into(path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws)
+            if iters == 0:  # path[t] is still the projected point
+                q = last[t]
+            else:
+                q = _basis_into(
+                    path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws
+                )
             _coordinates(q, g[t], coef)
             _lift(q, coef, step_size, step)
             fac = cap / max(_norm(step), cap)
@@ -294,7 +364,25 @@ def _snake_into(
 
 
 @njit(**_JIT)
-def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, scfg):
+def snake(
+    a,
+    b,
+    s,
+    anchors,
+    anchor_cols,
+    w,
+    centres,
+    csq,
+    offset,
+    scale,
+    sigma2,
+    const,
+    d,
+    eps,
+    fexp,
+    pcfg,
+    scfg,
+):
     """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,);
     scfg = (step_size, cap, rtol, n_iter).
 
@@ -302,10 +390,10 @@ def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, ep
         path (T, D), length, iterations.
     """
     dim = a.shape[0]
-    sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0])
+    sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0], anchors.shape[0])
     path = np.empty((s.shape[0], dim))
     model = (w, centres, csq, offset, scale, sigma2, const, d, eps, fexp)
-    length, iters = _snake_into(a, b, s, anchors, *model, pcfg, scfg, path, sws)
+    length, iters = _snake_into(a, b, s, anchors, anchor_cols, *model, pcfg, scfg, path, sws)
     return path, length, iters
 
 
@@ -316,6 +404,7 @@ def nearest(
     n_cand,
     s,
     anchors,
+    anchor_cols,
     w,
     centres,
     csq,
@@ -344,19 +433,32 @@ def nearest(
             acc += u * u
         chord[i] = math.sqrt(acc)
     order = np.argsort(chord, kind="mergesort")[:c]
-    sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0])
+    sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0], anchors.shape[0])
     best_path = np.empty((s.shape[0], dim))
     path = np.empty((s.shape[0], dim))
     model = (w, centres, csq, offset, scale, sigma2, const, d, eps, fexp)
     best = order[0]
-    best_len, _ = _snake_into(nodes[best], query, s, anchors, *model, pcfg, scfg, best_path, sws)
+    best_len, _ = _snake_into(
+        nodes[best], query, s, anchors, anchor_cols, *model, pcfg, scfg, best_path, sws
+    )
     n_snakes = 1
     bound = best_len  # candidates are pruned against the first snake, as the batched path does
+    qmax = 0.0
+    for j in range(dim):
+        qmax = max(qmax, abs(query[j]))
     for r in range(1, c):
         i = order[r]
         if not chord[i] < bound:
             continue
-        length, _ = _snake_into(nodes[i], query, s, anchors, *model, pcfg, scfg, path, sws)
+        # nor relaxed where it could not win: a snake is a polyline from the node to the query
+        # (its last point a + (b - a) within an ulp of b per coordinate), never shorter than
+        # their chord but for rounding (a relative 1e-14 in the two sums, 1e-15 of the
+        # coordinates in that end), so a chord clearly above the best length loses
+        if chord[i] - best_len > _LOSES_RTOL * (best_len + qmax + chord[i]):
+            continue
+        length, _ = _snake_into(
+            nodes[i], query, s, anchors, anchor_cols, *model, pcfg, scfg, path, sws
+        )
         n_snakes += 1
         if length < best_len:
             best, best_len = i, length
