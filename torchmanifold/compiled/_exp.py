@@ -100,11 +100,17 @@ def _double(typingctx, u):
 
 
 @njit(**_JIT)
-def exp(x):
-    """e^x, equal to the C library's exp where :func:`matches_libm` holds."""
+def outside(x):
+    """Whether x lies outside the main range of :func:`exp_main` (|x| < 2^-54, |x| >= 512,
+    inf or NaN): there only the C library's exp is the C library's."""
     top = (_bits(x) >> np.uint64(52)) & np.uint64(0x7FF)
-    if top - np.uint64(_TOP_TINY) >= np.uint64(_TOP_RANGE):  # unsigned: below or above
-        return math.exp(x)
+    return top - np.uint64(_TOP_TINY) >= np.uint64(_TOP_RANGE)  # unsigned: below or above
+
+
+@njit(**_JIT)
+def exp_main(x):
+    """e^x for x in the main range (not :func:`outside` it), without a branch, so that a loop
+    of them vectorises; outside it the result is not exp's."""
     kd = _fma(x, _INV_LN2_N, _SHIFT)
     ki = _bits(kd)
     kd = kd - _SHIFT  # k, the nearest integer to x 128 / ln 2
@@ -116,6 +122,25 @@ def exp(x):
     tmp = _fma(_fma(r, _C3, _C2), r2, _TAILS[j] + r)
     tmp = _fma(r2 * r2, _fma(r, _C5, _C4), tmp)
     return _fma(scale, tmp, scale)
+
+
+@njit(**_JIT)
+def exp(x):
+    """e^x, equal to the C library's exp where :func:`matches_libm` holds."""
+    return math.exp(x) if outside(x) else exp_main(x)
+
+
+@njit(**_JIT)
+def exp_into(xs, out):
+    """out[i] = :func:`exp` (xs[i]) for xs (N,): the main range in one loop, then the rest."""
+    n_out = 0
+    for i in range(xs.shape[0]):
+        out[i] = exp_main(xs[i])
+        n_out += outside(xs[i])
+    if n_out:
+        for i in range(xs.shape[0]):
+            if outside(xs[i]):
+                out[i] = math.exp(xs[i])
 
 
 @njit(**_JIT)

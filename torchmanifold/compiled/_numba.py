@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._exp import exp
+from ._exp import exp_into
 
 _TINY = float(np.finfo(np.float64).tiny)
 _LOSES_RTOL = 1e-9  # far above the rounding of a snake's length and of a chord (1e-14)
@@ -59,11 +59,16 @@ def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, 
         for i in range(k):
             dot[i] += xn[j] * centres[j, i]
     den = -2.0 * sigma2
-    for i in range(k):
+    for i in range(k):  # the exps' arguments, in place of the dots
         d2 = (csq[i] + -2.0 * dot[i]) + xsq
         if d2 < 0.0:
             d2 = 0.0
-        phi[i] = exp(d2 / den) if fexp else math.exp(d2 / den)
+        dot[i] = d2 / den
+    if fexp:
+        exp_into(dot[:k], phi)
+    else:
+        for i in range(k):
+            phi[i] = math.exp(dot[i])
     if const:
         phi[k] = 1.0
     # hf[row] = sum_i phi[i] w[i, row], summed in index order from 0.0; four terms per pass
