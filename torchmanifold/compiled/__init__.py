@@ -46,9 +46,17 @@ class CompiledManifold:
             chords); default ``ProjectionConfig()``.
         snake: settings of :class:`~torchmanifold.Snake`, ``n_candidates`` included; default
             ``SnakeConfig()``.
+        inline_exp: how the kernels take exp: True inline (``_exp.exp`` in the form that
+            equals the C library's exp here, bit for bit, and faster), False by calling the C
+            library, None (default) inline where ``_exp.matching_form()`` finds a form, else
+            the C library. The answers are the same either way.
+
+    Attributes:
+        inline_exp: whether the kernels take exp inline.
 
     Raises:
-        TorchManifoldError: numba is not importable.
+        TorchManifoldError: numba is not importable, or ``inline_exp=True`` where the inline
+            exp does not match the C library's here.
         InvalidArgumentError: the model is not float64 or not on the CPU.
     """
 
@@ -57,6 +65,7 @@ class CompiledManifold:
         model: LSML,
         projection: ProjectionConfig | None = None,
         snake: SnakeConfig | None = None,
+        inline_exp: bool | None = None,
     ) -> None:
         if not self.available():
             raise TorchManifoldError(
@@ -71,7 +80,13 @@ class CompiledManifold:
         from . import _exp, _numba
 
         self._nb = _numba
-        self.inline_exp = _exp.matches_libm()
+        form = _exp.LIBM if inline_exp is False else _exp.matching_form()
+        if inline_exp and form == _exp.LIBM:
+            raise TorchManifoldError(
+                "inline_exp=True, but neither form of the inline exp equals the C library's "
+                "exp here (another libc?); pass inline_exp=None or False"
+            )
+        self.inline_exp = form != _exp.LIBM
         self.model = model
         self.projection_config = projection or ProjectionConfig()
         self.snake_config = snake or SnakeConfig()
@@ -95,7 +110,7 @@ class CompiledManifold:
             int(model.constant_feature),
             d,
             dim * float(torch.finfo(torch.float64).eps),  # orthonormalize's rank tolerance
-            self.inline_exp,
+            form,
         )
         self._anchors = anchors
         self._anchor_cols = np.ascontiguousarray(anchors.T)  # (D, M): the kernels scan columns

@@ -1,17 +1,18 @@
 """An inlinable exp for the compiled kernels that returns the C library's exp bit for bit.
 
-The RBF features of one basis evaluation take one exp per centre, and a call into the C
-library's ``exp`` cost about 60 % of a basis (the call itself, its dispatch and its errno
-wrapper). :func:`exp` computes the same function inline: the table method of GNU libc 2.28 and
-later on a CPU with FMA (x = k ln2/128 + r, exp(x) = 2^(k/128) (1 + tail_k + p(r))), with the
-same constants, the same table and the same fused operations in the same order, so that it
-returns the same double. Arguments outside that method's main range (|x| < 2^-54, |x| >= 512,
-inf, NaN) go to the C library itself.
+The RBF features of one basis evaluation take one exp per centre, and calls into the C
+library's ``exp`` (the call, its dispatch and its errno wrapper) cost about a fifth of a basis.
+:func:`exp` computes the same function inline: the table method of GNU libc 2.28 and later
+(x = k ln2/128 + r, exp(x) = 2^(k/128) (1 + tail_k + p(r))), with the same constants, the same
+table and the same operations in the same order, so that it returns the same double. GNU libc
+has two builds of it: with fused multiply-adds on CPUs with FMA (form FUSED), and with separate
+multiplies and adds elsewhere or where the pinned numerics mask FMA (form PLAIN). Arguments
+outside the method's main range (|x| < 2^-54, |x| >= 512, inf, NaN) go to the C library itself.
 
-Whether the C library here really computes this (another libc, an older glibc, a CPU without
-FMA) is checked, not assumed: :func:`matches_libm` compares the two on a fixed sample of
-arguments, and the kernels use :func:`exp` only where it matched (``CompiledManifold`` makes
-the check; elsewhere they call the C library as before).
+Which form the C library here computes (another libc, an older glibc, the CPU, the numerics'
+``GLIBC_TUNABLES``) is checked, not assumed: :func:`matching_form` compares each form with the
+C library on a fixed sample of arguments, and the kernels take exp inline only in a form that
+matched (``CompiledManifold`` makes the check; with none, they call the C library as before).
 """
 
 from __future__ import annotations
@@ -107,35 +108,56 @@ def outside(x):
     return top - np.uint64(_TOP_TINY) >= np.uint64(_TOP_RANGE)  # unsigned: below or above
 
 
+LIBM, FUSED, PLAIN = 0, 1, 2
+"""The forms of exp a kernel can take: the C library's call; the table method with fused
+multiply-adds (GNU libc's variant for CPUs with FMA); the same with separate multiplies and
+adds, in the C source's order (its variant without FMA, which the pinned numerics select)."""
+
+
 @njit(**_JIT)
-def exp_main(x):
-    """e^x for x in the main range (not :func:`outside` it), without a branch, so that a loop
-    of them vectorises; outside it the result is not exp's."""
-    kd = _fma(x, _INV_LN2_N, _SHIFT)
+def exp_main(x, form):
+    """e^x for x in the main range (not :func:`outside` it) in ``form`` FUSED or PLAIN,
+    without a branch on x, so that a loop of them vectorises; outside the main range the
+    result is not exp's."""
+    if form == FUSED:
+        kd = _fma(x, _INV_LN2_N, _SHIFT)
+    else:
+        kd = x * _INV_LN2_N + _SHIFT
     ki = _bits(kd)
     kd = kd - _SHIFT  # k, the nearest integer to x 128 / ln 2
-    r = _fma(kd, _NEG_LN2_HI_N, x)
-    r = _fma(kd, _NEG_LN2_LO_N, r)  # x - k ln2 / 128
     j = ki & np.uint64((1 << TABLE_BITS) - 1)
     scale = _double(_SBITS[j] + (ki << np.uint64(52 - TABLE_BITS)))  # 2^(k/128), rounded
+    if form == FUSED:
+        r = _fma(kd, _NEG_LN2_LO_N, _fma(kd, _NEG_LN2_HI_N, x))  # x - k ln2 / 128
+        r2 = r * r
+        tmp = _fma(_fma(r, _C3, _C2), r2, _TAILS[j] + r)
+        tmp = _fma(r2 * r2, _fma(r, _C5, _C4), tmp)
+        return _fma(scale, tmp, scale)
+    r = (x + kd * _NEG_LN2_HI_N) + kd * _NEG_LN2_LO_N
     r2 = r * r
-    tmp = _fma(_fma(r, _C3, _C2), r2, _TAILS[j] + r)
-    tmp = _fma(r2 * r2, _fma(r, _C5, _C4), tmp)
-    return _fma(scale, tmp, scale)
+    tmp = ((_TAILS[j] + r) + r2 * (_C2 + r * _C3)) + (r2 * r2) * (_C4 + r * _C5)
+    return scale + scale * tmp
 
 
 @njit(**_JIT)
-def exp(x):
-    """e^x, equal to the C library's exp where :func:`matches_libm` holds."""
-    return math.exp(x) if outside(x) else exp_main(x)
+def exp(x, form):
+    """e^x in ``form`` (FUSED, PLAIN, or LIBM: the C library's)."""
+    if form == LIBM or outside(x):
+        return math.exp(x)
+    return exp_main(x, form)
 
 
 @njit(**_JIT)
-def exp_into(xs, out):
-    """out[i] = :func:`exp` (xs[i]) for xs (N,): the main range in one loop, then the rest."""
+def exp_into(xs, out, form):
+    """out[i] = :func:`exp` (xs[i], form) for xs (N,): the main range in one loop, then the
+    rest."""
+    if form == LIBM:
+        for i in range(xs.shape[0]):
+            out[i] = math.exp(xs[i])
+        return
     n_out = 0
     for i in range(xs.shape[0]):
-        out[i] = exp_main(xs[i])
+        out[i] = exp_main(xs[i], form)
         n_out += outside(xs[i])
     if n_out:
         for i in range(xs.shape[0]):
@@ -144,35 +166,40 @@ def exp_into(xs, out):
 
 
 @njit(**_JIT)
-def _mismatches(xs):
-    """How many of the arguments xs (N,) give another double in :func:`exp` than in the C
-    library's exp (bit patterns compared, so NaNs and signed zeros count too)."""
+def _mismatches(xs, form):
+    """How many of the arguments xs (N,) give another double in :func:`exp` of ``form`` than
+    in the C library's exp (bit patterns compared, so NaNs and signed zeros count too)."""
     n = 0
     for i in range(xs.shape[0]):
-        if _bits(exp(xs[i])) != _bits(math.exp(xs[i])):
+        if _bits(exp(xs[i], form)) != _bits(math.exp(xs[i])):
             n += 1
     return n
 
 
 def check_arguments() -> np.ndarray:
-    """The fixed sample :func:`matches_libm` checks (N,): 2^17 arguments uniform over exp's
-    finite range, 2^17 over [-64, 0] (the kernels' RBF arguments), 2^15 over [-1, 1], the
+    """The fixed sample :func:`matches_libm` checks (N,): 2^14 arguments uniform over exp's
+    finite range, 2^14 over [-64, 0] (the kernels' RBF arguments), 2^12 over [-1, 1], the
     boundaries of the main range and the special values."""
     rng = np.random.default_rng(20281)
     special = [0.0, -0.0, math.inf, -math.inf, math.nan, 2.0**-54, -(2.0**-54), 2.0**-53]
     special += [512.0, -512.0, math.nextafter(512.0, 0), -745.2, -745.1, -708.5, 709.7, 710.0]
     return np.concatenate(
         [
-            rng.uniform(-745.2, 709.8, 1 << 17),
-            rng.uniform(-64.0, 0.0, 1 << 17),
-            rng.uniform(-1.0, 1.0, 1 << 15),
+            rng.uniform(-745.2, 709.8, 1 << 14),
+            rng.uniform(-64.0, 0.0, 1 << 14),
+            rng.uniform(-1.0, 1.0, 1 << 12),
             np.array(special),
         ]
     )
 
 
-def matches_libm() -> bool:
-    """Whether :func:`exp` equals the C library's exp on every argument of the fixed sample
-    (about 5 ms). Two implementations of exp that differ at all differ on a share of
-    arguments far above the sample's resolution (1 in 3e5)."""
-    return _mismatches(check_arguments()) == 0
+def matching_form() -> int:
+    """The form of :func:`exp` that equals the C library's exp here on every argument of the
+    fixed sample (about a millisecond each): FUSED or PLAIN, else LIBM. The sample tells
+    the two forms apart on 22 of its 36,880 arguments (a share of 6e-4; an implementation
+    that differs from a form that often passes as it with a probability of 1e-9)."""
+    xs = check_arguments()
+    for form in (FUSED, PLAIN):
+        if _mismatches(xs, form) == 0:
+            return form
+    return LIBM

@@ -9,8 +9,9 @@ Model arrays, passed to every kernel:
     w: (F, D d) ``scale * theta`` reshaped and transposed; centres: (D, K), transposed; csq: (K,)
     squared centre norms;
     offset: (D,); scale, sigma2: floats; const: 1 with the constant feature; d: manifold dim;
-    eps: the rank tolerance; fexp: True to take exp inline (:func:`._exp.exp`, equal to the C
-    library's where ``_exp.matches_libm()``), False to call the C library.
+    eps: the rank tolerance; fexp: the form of exp (:mod:`._exp`: LIBM calls the C library,
+    FUSED and PLAIN take it inline, equal to the C library's where ``_exp.matching_form()``
+    returned that form).
 
 The public kernels allocate their scratch arrays once per call and hand them to the ``_into``
 kernels, which write their results into arrays they are given: a snake evaluates the basis a
@@ -54,21 +55,27 @@ def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, 
     for j in range(dim):
         xn[j] = (x[j] - offset[j]) / scale
         xsq += xn[j] * xn[j]
+    # dot[i] = sum_j xn[j] centres[j, i] in index order from 0.0, four terms per pass
     dot[:] = 0.0
-    for j in range(dim):
+    j = 0
+    while j + 4 <= dim:
+        x0, x1, x2, x3 = xn[j], xn[j + 1], xn[j + 2], xn[j + 3]
+        for i in range(k):
+            dot[i] = (
+                ((dot[i] + x0 * centres[j, i]) + x1 * centres[j + 1, i]) + x2 * centres[j + 2, i]
+            ) + x3 * centres[j + 3, i]
+        j += 4
+    while j < dim:
         for i in range(k):
             dot[i] += xn[j] * centres[j, i]
+        j += 1
     den = -2.0 * sigma2
     for i in range(k):  # the exps' arguments, in place of the dots
         d2 = (csq[i] + -2.0 * dot[i]) + xsq
         if d2 < 0.0:
             d2 = 0.0
         dot[i] = d2 / den
-    if fexp:
-        exp_into(dot[:k], phi)
-    else:
-        for i in range(k):
-            phi[i] = math.exp(dot[i])
+    exp_into(dot[:k], phi, fexp)
     if const:
         phi[k] = 1.0
     # hf[row] = sum_i phi[i] w[i, row], summed in index order from 0.0; four terms per pass
