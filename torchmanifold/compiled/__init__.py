@@ -98,6 +98,8 @@ class CompiledManifold:
             arr = [w.T, c.T, c.square().sum(1), model.offset, model.anchors]
             w, c, csq, offset, anchors = (np.ascontiguousarray(t.numpy()) for t in arr)
             s = torch.linspace(0, 1, sc.n_points, dtype=torch.float64)  # Snake's chord fractions
+        block = _numba.ROW_BLOCK  # zero columns: H(x)'s sum vectorises without a remainder
+        w = np.concatenate([w, np.zeros((len(w), -w.shape[1] % block))], axis=1)
         ns = model.neighbour_scale
         self._dim = dim
         self._model = (

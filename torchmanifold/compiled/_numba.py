@@ -6,7 +6,8 @@ user-wide cache directory. Each function mirrors a kernel of :mod:`torchmanifold
 the loops of :class:`~torchmanifold.Projection` and :class:`~torchmanifold.Snake` for one point.
 
 Model arrays, passed to every kernel:
-    w: (F, D d) ``scale * theta`` reshaped and transposed; centres: (D, K), transposed; csq: (K,)
+    w: (F, D d) ``scale * theta`` reshaped and transposed (zero columns may follow, up to
+    :data:`ROW_BLOCK`); centres: (D, K), transposed; csq: (K,)
     squared centre norms;
     offset: (D,); scale, sigma2: floats; const: 1 with the constant feature; d: manifold dim;
     eps: the rank tolerance; fexp: the form of exp (:mod:`._exp`: LIBM calls the C library,
@@ -29,14 +30,19 @@ from numba import njit
 from ._exp import exp_into
 
 _TINY = float(np.finfo(np.float64).tiny)
+ROW_BLOCK = 8
+"""``w`` may have zero columns appended up to a multiple of this: H(x)'s sum then vectorises
+without a scalar remainder (its D d real rows are computed as without them)."""
 _LOSES_RTOL = 1e-9  # far above the rounding of a snake's length and of a chord (1e-14)
 _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 
 
 @njit(**_JIT)
 def basis_workspace(dim, d, k, f):
-    """Scratch arrays of one basis evaluation: xn (D,), dot (K,), phi (F,), hf (D d,), q (D, d)."""
-    return np.empty(dim), np.empty(k), np.empty(f), np.empty(dim * d), np.empty((dim, d))
+    """Scratch arrays of one basis evaluation: xn (D,), dot (K,), phi (F,), hf (D d rounded up
+    to a multiple of ROW_BLOCK,), q (D, d)."""
+    rows = -(-(dim * d) // ROW_BLOCK) * ROW_BLOCK
+    return np.empty(dim), np.empty(k), np.empty(f), np.empty(rows), np.empty((dim, d))
 
 
 @njit(**_JIT)
@@ -81,7 +87,7 @@ def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, 
     # hf[row] = sum_i phi[i] w[i, row], summed in index order from 0.0; four terms per pass
     # over hf (each added in turn, as one term per pass adds them) halve its loads and stores
     hf[:] = 0.0
-    rows = dim * d
+    rows = w.shape[1]  # D d, or more where w has zero columns appended (ROW_BLOCK)
     i = 0
     while i + 4 <= f:
         p0, p1, p2, p3 = phi[i], phi[i + 1], phi[i + 2], phi[i + 3]
