@@ -14,6 +14,7 @@
    per iteration against the evaluator time per expansion of the same runs. Needs ``robots``.
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_planner_overhead.py [--seeds 5]
+        [--skip-ompl] [--skip-kick] [--split]
 """
 
 from __future__ import annotations
@@ -146,7 +147,30 @@ def crrt_against_ompl(seeds: int, iterations: int) -> None:
     )
 
 
-def mrrt_on_kick(seeds: int) -> None:
+class SplitTimer:
+    """Wraps a space's project, nearest, walk and distance (instance attributes): the seconds
+    each took in all, so that a run's overhead can be split into the compiled kernels' share
+    and the loop's."""
+
+    PARTS = ("project", "nearest", "walk", "distance")
+
+    def __init__(self, space) -> None:
+        self.seconds = dict.fromkeys(self.PARTS, 0.0)
+        for name in self.PARTS:
+            setattr(space, name, self._timed(name, getattr(space, name)))
+
+    def _timed(self, name, fn):
+        def call(*args):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args)
+            finally:
+                self.seconds[name] += time.perf_counter() - t0
+
+        return call
+
+
+def mrrt_on_kick(seeds: int, split: bool = False) -> None:
     try:
         import robots
         from robots.demonstrations import load as load_demos
@@ -155,6 +179,7 @@ def mrrt_on_kick(seeds: int) -> None:
         return
     import torchmanifold
     from planners import ManifoldRRT, ManifoldRRTConfig, ManifoldRRTConnect, neighbour_step_size
+    from planners.space import lsml_space
 
     robot = robots.load()
     ev = robots.RolloutEvaluator(robot, robots.RolloutConfig(nthread=1))
@@ -169,13 +194,22 @@ def mrrt_on_kick(seeds: int) -> None:
     t = lambda v: torch.as_tensor(v, dtype=torch.float64)  # noqa: E731
     problem = PlanningProblem(t(demos.start), t(demos.goal), t(box[0]), t(box[1]), dx)
     stats = {"mRRT": [], "mRRT-Connect": []}
+    timer = None
     for seed in range(seeds):
         for name in stats:
             cfg = ManifoldRRTConfig(
                 step_size=dx, max_iterations=3000, seed=seed, manifold_tolerance=0.05
             )
             cls = ManifoldRRT if name == "mRRT" else ManifoldRRTConnect
-            stats[name].append(cls(problem, ev, model, cfg).solve().metrics)
+            space = None
+            if split and name == "mRRT":
+                space = lsml_space(model, cfg.projection, cfg.snake, cfg.backend)
+                parts = SplitTimer(space)
+                if timer is None:
+                    timer = parts
+                else:  # one sum over the runs
+                    parts.seconds = timer.seconds
+            stats[name].append(cls(problem, ev, model, cfg, space=space).solve().metrics)
     for name, ms in stats.items():
         wall = sum(m.wall_time_s for m in ms)
         ev_t = sum(m.evaluator_time_s for m in ms)
@@ -188,6 +222,15 @@ def mrrt_on_kick(seeds: int) -> None:
             f"{1e3 * per_sample:.3f} ms per expansion (ratio {per_sample / per_exp:.3f}; a "
             "Connect iteration extends many times)"
         )
+        if name == "mRRT" and timer is not None:
+            overhead = wall - ev_t
+            shares = ", ".join(
+                f"{k} {100 * v / overhead:.1f} %" for k, v in timer.seconds.items() if v > 0
+            )
+            rest = overhead - sum(timer.seconds.values())
+            print(
+                f"  mRRT overhead by part: {shares}, the rest (the loop) {100 * rest / overhead:.1f} %"
+            )
 
 
 def main() -> None:
@@ -195,11 +238,19 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--iterations", type=int, default=3000)
     ap.add_argument("--skip-kick", action="store_true", help="only cRRT against OMPL")
+    ap.add_argument("--skip-ompl", action="store_true", help="only the kick runs")
+    ap.add_argument(
+        "--split",
+        action="store_true",
+        help="also split mRRT's overhead by the space's calls (projection, nearest, walk, "
+        "distance) against the loop (their timers add a microsecond a call)",
+    )
     args = ap.parse_args()
     torch.set_num_threads(1)
-    crrt_against_ompl(args.seeds, args.iterations)
+    if not args.skip_ompl:
+        crrt_against_ompl(args.seeds, args.iterations)
     if not args.skip_kick:
-        mrrt_on_kick(args.seeds)
+        mrrt_on_kick(args.seeds, args.split)
 
 
 if __name__ == "__main__":
