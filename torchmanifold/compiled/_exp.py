@@ -198,6 +198,10 @@ def matching_form() -> int:
     fixed sample (about a millisecond each): FUSED or PLAIN, else LIBM. The sample tells
     the two forms apart on 22 of its 36,880 arguments (a share of 6e-4; an implementation
     that differs from a form that often passes as it with a probability of 1e-9)."""
+    from numba.core import config
+
+    if config.DISABLE_JIT:  # interpreted kernels: the bit casts are compiled-only
+        return LIBM
     xs = check_arguments()
     for form in (FUSED, PLAIN):
         if _mismatches(xs, form) == 0:
