@@ -46,9 +46,17 @@ class CompiledManifold:
             chords); default ``ProjectionConfig()``.
         snake: settings of :class:`~torchmanifold.Snake`, ``n_candidates`` included; default
             ``SnakeConfig()``.
+        inline_exp: how the kernels take exp: True inline (``_exp.exp`` in the form that
+            equals the C library's exp here, bit for bit, and faster), False by calling the C
+            library, None (default) inline where ``_exp.matching_form()`` finds a form, else
+            the C library. The answers are the same either way.
+
+    Attributes:
+        inline_exp: whether the kernels take exp inline.
 
     Raises:
-        TorchManifoldError: numba is not importable.
+        TorchManifoldError: numba is not importable, or ``inline_exp=True`` where the inline
+            exp does not match the C library's here.
         InvalidArgumentError: the model is not float64 or not on the CPU.
     """
 
@@ -57,6 +65,7 @@ class CompiledManifold:
         model: LSML,
         projection: ProjectionConfig | None = None,
         snake: SnakeConfig | None = None,
+        inline_exp: bool | None = None,
     ) -> None:
         if not self.available():
             raise TorchManifoldError(
@@ -68,9 +77,16 @@ class CompiledManifold:
                 "CompiledManifold needs a float64 model on the CPU; got "
                 f"{model.theta.dtype} on {model.theta.device} (use model.double().cpu())"
             )
-        from . import _numba
+        from . import _exp, _numba
 
         self._nb = _numba
+        form = _exp.LIBM if inline_exp is False else _exp.matching_form()
+        if inline_exp and form == _exp.LIBM:
+            raise TorchManifoldError(
+                "inline_exp=True, but neither form of the inline exp equals the C library's "
+                "exp here (another libc?); pass inline_exp=None or False"
+            )
+        self.inline_exp = form != _exp.LIBM
         self.model = model
         self.projection_config = projection or ProjectionConfig()
         self.snake_config = snake or SnakeConfig()
@@ -82,6 +98,8 @@ class CompiledManifold:
             arr = [w.T, c.T, c.square().sum(1), model.offset, model.anchors]
             w, c, csq, offset, anchors = (np.ascontiguousarray(t.numpy()) for t in arr)
             s = torch.linspace(0, 1, sc.n_points, dtype=torch.float64)  # Snake's chord fractions
+        block = _numba.ROW_BLOCK  # zero columns: H(x)'s sum vectorises without a remainder
+        w = np.concatenate([w, np.zeros((len(w), -w.shape[1] % block))], axis=1)
         ns = model.neighbour_scale
         self._dim = dim
         self._model = (
@@ -94,8 +112,10 @@ class CompiledManifold:
             int(model.constant_feature),
             d,
             dim * float(torch.finfo(torch.float64).eps),  # orthonormalize's rank tolerance
+            form,
         )
         self._anchors = anchors
+        self._anchor_cols = np.ascontiguousarray(anchors.T)  # (D, M): the kernels scan columns
         self._s = np.ascontiguousarray(s.numpy())
         self._pcfg = np.array(
             [pc.step_size, pc.max_step * ns, pc.tol * ns, pc.rtol, pc.max_iter], dtype=np.float64
@@ -144,7 +164,7 @@ class CompiledManifold:
             point (D,), converged (tangential residual under tolerance), iterations used.
         """
         x = self._point("x", x)
-        start = self._anchors[self._nb.nearest_row(x, self._anchors)]
+        start = self._anchors[self._nb.nearest_column(x, self._anchor_cols)]
         p, ok, it = self._nb.project(x, start, *self._model, self._pcfg)
         return p, bool(ok), int(it)
 
@@ -160,7 +180,7 @@ class CompiledManifold:
         """
         a, b = self._point("a", a), self._point("b", b)
         path, length, _ = self._nb.snake(
-            a, b, self._s, self._anchors, *self._model, self._pcfg, self._scfg
+            a, b, self._s, self._anchors, self._anchor_cols, *self._model, self._pcfg, self._scfg
         )
         return path, float(length)
 
@@ -183,6 +203,7 @@ class CompiledManifold:
             self.snake_config.n_candidates,
             self._s,
             self._anchors,
+            self._anchor_cols,
             *self._model,
             self._pcfg,
             self._scfg,

@@ -6,9 +6,13 @@ user-wide cache directory. Each function mirrors a kernel of :mod:`torchmanifold
 the loops of :class:`~torchmanifold.Projection` and :class:`~torchmanifold.Snake` for one point.
 
 Model arrays, passed to every kernel:
-    w: (F, D d) ``scale * theta`` reshaped and transposed; centres: (D, K), transposed; csq: (K,)
+    w: (F, D d) ``scale * theta`` reshaped and transposed (zero columns may follow, up to
+    :data:`ROW_BLOCK`); centres: (D, K), transposed; csq: (K,)
     squared centre norms;
-    offset: (D,); scale, sigma2: floats; const: 1 with the constant feature; d: manifold dim.
+    offset: (D,); scale, sigma2: floats; const: 1 with the constant feature; d: manifold dim;
+    eps: the rank tolerance; fexp: the form of exp (:mod:`._exp`: LIBM calls the C library,
+    FUSED and PLAIN take it inline, equal to the C library's where ``_exp.matching_form()``
+    returned that form).
 
 The public kernels allocate their scratch arrays once per call and hand them to the ``_into``
 kernels, which write their results into arrays they are given: a snake evaluates the basis a
@@ -23,18 +27,26 @@ import math
 import numpy as np
 from numba import njit
 
+from ._exp import exp_into
+
 _TINY = float(np.finfo(np.float64).tiny)
+ROW_BLOCK = 8
+"""``w`` may have zero columns appended up to a multiple of this: H(x)'s sum then vectorises
+without a scalar remainder (its D d real rows are computed as without them)."""
+_LOSES_RTOL = 1e-9  # far above the rounding of a snake's length and of a chord (1e-14)
 _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 
 
 @njit(**_JIT)
 def basis_workspace(dim, d, k, f):
-    """Scratch arrays of one basis evaluation: xn (D,), dot (K,), phi (F,), hf (D d,), q (D, d)."""
-    return np.empty(dim), np.empty(k), np.empty(f), np.empty(dim * d), np.empty((dim, d))
+    """Scratch arrays of one basis evaluation: xn (D,), dot (K,), phi (F,), hf (D d rounded up
+    to a multiple of ROW_BLOCK,), q (D, d)."""
+    rows = -(-(dim * d) // ROW_BLOCK) * ROW_BLOCK
+    return np.empty(dim), np.empty(k), np.empty(f), np.empty(rows), np.empty((dim, d))
 
 
 @njit(**_JIT)
-def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, ws):
+def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws):
     """Orthonormal tangent basis at one point x (D,): Gram-Schmidt of H(x), written to ws[4]
     (D, d) and returned; ws from :func:`basis_workspace`.
 
@@ -49,22 +61,45 @@ def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, ws):
     for j in range(dim):
         xn[j] = (x[j] - offset[j]) / scale
         xsq += xn[j] * xn[j]
+    # dot[i] = sum_j xn[j] centres[j, i] in index order from 0.0, four terms per pass
     dot[:] = 0.0
-    for j in range(dim):
+    j = 0
+    while j + 4 <= dim:
+        x0, x1, x2, x3 = xn[j], xn[j + 1], xn[j + 2], xn[j + 3]
+        for i in range(k):
+            dot[i] = (
+                ((dot[i] + x0 * centres[j, i]) + x1 * centres[j + 1, i]) + x2 * centres[j + 2, i]
+            ) + x3 * centres[j + 3, i]
+        j += 4
+    while j < dim:
         for i in range(k):
             dot[i] += xn[j] * centres[j, i]
+        j += 1
     den = -2.0 * sigma2
-    for i in range(k):
+    for i in range(k):  # the exps' arguments, in place of the dots
         d2 = (csq[i] + -2.0 * dot[i]) + xsq
         if d2 < 0.0:
             d2 = 0.0
-        phi[i] = math.exp(d2 / den)
+        dot[i] = d2 / den
+    exp_into(dot[:k], phi, fexp)
     if const:
         phi[k] = 1.0
+    # hf[row] = sum_i phi[i] w[i, row], summed in index order from 0.0; four terms per pass
+    # over hf (each added in turn, as one term per pass adds them) halve its loads and stores
     hf[:] = 0.0
-    for i in range(f):
-        for row in range(dim * d):
+    rows = w.shape[1]  # D d, or more where w has zero columns appended (ROW_BLOCK)
+    i = 0
+    while i + 4 <= f:
+        p0, p1, p2, p3 = phi[i], phi[i + 1], phi[i + 2], phi[i + 3]
+        for row in range(rows):
+            hf[row] = (
+                ((hf[row] + p0 * w[i, row]) + p1 * w[i + 1, row]) + p2 * w[i + 2, row]
+            ) + p3 * w[i + 3, row]
+        i += 4
+    while i < f:
+        for row in range(rows):
             hf[row] += phi[i] * w[i, row]
+        i += 1
     for c in range(d):
         hn = 0.0
         for r in range(dim):
@@ -91,10 +126,10 @@ def _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, ws):
 
 
 @njit(**_JIT)
-def basis(x, w, centres, csq, offset, scale, sigma2, const, d, eps):
+def basis(x, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp):
     """Orthonormal tangent basis (D, d) at one point x (D,), in a new array."""
     ws = basis_workspace(x.shape[0], d, centres.shape[1], w.shape[0])
-    return _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, ws).copy()
+    return _basis_into(x, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws).copy()
 
 
 @njit(**_JIT)
@@ -111,6 +146,33 @@ def nearest_row(x, rows):
             best_d = s
             best = i
     return best
+
+
+@njit(**_JIT)
+def _nearest_column(x, cols, dist):
+    """:func:`nearest_row` of x (D,) among the columns of cols (D, M), in its arithmetic (each
+    squared distance summed over j in order from 0.0; the first least on ties; NaN never
+    least), with the M sums running side by side; dist (M,) is scratch."""
+    dist[:] = 0.0
+    for j in range(x.shape[0]):
+        xj = x[j]
+        for i in range(cols.shape[1]):
+            t = xj - cols[j, i]
+            dist[i] += t * t
+    best = 0
+    best_d = np.inf
+    for i in range(dist.shape[0]):
+        if dist[i] < best_d:
+            best_d = dist[i]
+            best = i
+    return best
+
+
+@njit(**_JIT)
+def nearest_column(x, cols):
+    """Index of the column of cols (D, M) nearest to x (D,): :func:`nearest_row` of x among
+    the rows of cols.T, equal to it, faster."""
+    return _nearest_column(x, cols, np.empty(cols.shape[1]))
 
 
 @njit(**_JIT)
@@ -148,7 +210,9 @@ def project_workspace(dim, d, k, f):
 
 
 @njit(**_JIT)
-def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, pws):
+def _project_into(
+    x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, pws
+):
     """Projection of x (D,) from start (D,) into cur (D,); pcfg = (step_size, cap, atol, rtol,
     max_iter); pws from :func:`project_workspace`.
 
@@ -164,7 +228,7 @@ def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, 
     alpha = step_size
     iters = 0
     for _ in range(max_iter + 1):
-        q = _basis_into(cur, w, centres, csq, offset, scale, sigma2, const, d, eps, ws)
+        q = _basis_into(cur, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws)
         for j in range(dim):
             diff[j] = x[j] - cur[j]
         _coordinates(q, diff, coef)
@@ -188,7 +252,7 @@ def _project_into(x, start, cur, w, centres, csq, offset, scale, sigma2, const, 
 
 
 @njit(**_JIT)
-def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg):
+def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg):
     """Projection of x (D,) from start (D,); pcfg = (step_size, cap, atol, rtol, max_iter).
 
     Returns:
@@ -197,7 +261,7 @@ def project(x, start, w, centres, csq, offset, scale, sigma2, const, d, eps, pcf
     pws = project_workspace(x.shape[0], d, centres.shape[1], w.shape[0])
     cur = np.empty(x.shape[0])
     ok, iters = _project_into(
-        x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, pws
+        x, start, cur, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, pcfg, pws
     )
     return cur, ok, iters
 
@@ -215,14 +279,34 @@ def _polyline(path):
 
 
 @njit(**_JIT)
-def snake_workspace(t_pts, dim, d, k, f):
-    """Scratch arrays of one snake: the projection's, then p (D,) and g (T, D)."""
-    return project_workspace(dim, d, k, f), (np.empty(dim), np.empty((t_pts, dim)))
+def snake_workspace(t_pts, dim, d, k, f, m):
+    """Scratch arrays of one snake: the projection's, then p (D,), g (T, D), the distances
+    (M,) to the M anchors and each point's last projection basis (T, D, d)."""
+    scratch = (np.empty(dim), np.empty((t_pts, dim)), np.empty(m), np.empty((t_pts, dim, d)))
+    return project_workspace(dim, d, k, f), scratch
 
 
 @njit(**_JIT)
 def _snake_into(
-    a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, scfg, path, sws
+    a,
+    b,
+    s,
+    anchors,
+    anchor_cols,
+    w,
+    centres,
+    csq,
+    offset,
+    scale,
+    sigma2,
+    const,
+    d,
+    eps,
+    fexp,
+    pcfg,
+    scfg,
+    path,
+    sws,
 ):
     """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,),
     written to path (T, D); scfg = (step_size, cap, rtol, n_iter); sws from
@@ -231,7 +315,7 @@ def _snake_into(
     Returns:
         length, iterations.
     """
-    pws, (p, g) = sws
+    pws, (p, g, dist, last) = sws
     ws, (_, coef, step) = pws
     t_pts = s.shape[0]
     dim = a.shape[0]
@@ -243,7 +327,7 @@ def _snake_into(
     for t in range(1, t_pts - 1):
         p[:] = path[t]
         end = a if s[t] <= 0.5 else b
-        anc = anchors[nearest_row(p, anchors)]
+        anc = anchors[_nearest_column(p, anchor_cols, dist)]
         de = 0.0
         da = 0.0
         for j in range(dim):
@@ -251,8 +335,23 @@ def _snake_into(
             da += (p[j] - anc[j]) ** 2
         start = end if math.sqrt(de) <= math.sqrt(da) else anc
         _project_into(
-            p, start, path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, pws
+            p,
+            start,
+            path[t],
+            w,
+            centres,
+            csq,
+            offset,
+            scale,
+            sigma2,
+            const,
+            d,
+            eps,
+            fexp,
+            pcfg,
+            pws,
         )
+        last[t] = ws[4]  # the basis at the projected point: the first relaxation's, reused
     step_size, cap, rtol = scfg[0], scfg[1], scfg[2]
     n_iter = int(scfg[3])
     length = _polyline(path)
@@ -262,7 +361,12 @@ def _snake_into(
             for j in range(dim):
                 g[t, j] = 2.0 * path[t, j] - path[t - 1, j] - path[t + 1, j]
         for t in range(1, t_pts - 1):
-            q = _basis_into(path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, ws)
+            if iters == 0:  # path[t] is still the projected point
+                q = last[t]
+            else:
+                q = _basis_into(
+                    path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws
+                )
             _coordinates(q, g[t], coef)
             _lift(q, coef, step_size, step)
             fac = cap / max(_norm(step), cap)
@@ -278,7 +382,25 @@ def _snake_into(
 
 
 @njit(**_JIT)
-def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, eps, pcfg, scfg):
+def snake(
+    a,
+    b,
+    s,
+    anchors,
+    anchor_cols,
+    w,
+    centres,
+    csq,
+    offset,
+    scale,
+    sigma2,
+    const,
+    d,
+    eps,
+    fexp,
+    pcfg,
+    scfg,
+):
     """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,);
     scfg = (step_size, cap, rtol, n_iter).
 
@@ -286,10 +408,10 @@ def snake(a, b, s, anchors, w, centres, csq, offset, scale, sigma2, const, d, ep
         path (T, D), length, iterations.
     """
     dim = a.shape[0]
-    sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0])
+    sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0], anchors.shape[0])
     path = np.empty((s.shape[0], dim))
-    model = (w, centres, csq, offset, scale, sigma2, const, d, eps)
-    length, iters = _snake_into(a, b, s, anchors, *model, pcfg, scfg, path, sws)
+    model = (w, centres, csq, offset, scale, sigma2, const, d, eps, fexp)
+    length, iters = _snake_into(a, b, s, anchors, anchor_cols, *model, pcfg, scfg, path, sws)
     return path, length, iters
 
 
@@ -300,6 +422,7 @@ def nearest(
     n_cand,
     s,
     anchors,
+    anchor_cols,
     w,
     centres,
     csq,
@@ -309,6 +432,7 @@ def nearest(
     const,
     d,
     eps,
+    fexp,
     pcfg,
     scfg,
 ):
@@ -327,19 +451,32 @@ def nearest(
             acc += u * u
         chord[i] = math.sqrt(acc)
     order = np.argsort(chord, kind="mergesort")[:c]
-    sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0])
+    sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0], anchors.shape[0])
     best_path = np.empty((s.shape[0], dim))
     path = np.empty((s.shape[0], dim))
-    model = (w, centres, csq, offset, scale, sigma2, const, d, eps)
+    model = (w, centres, csq, offset, scale, sigma2, const, d, eps, fexp)
     best = order[0]
-    best_len, _ = _snake_into(nodes[best], query, s, anchors, *model, pcfg, scfg, best_path, sws)
+    best_len, _ = _snake_into(
+        nodes[best], query, s, anchors, anchor_cols, *model, pcfg, scfg, best_path, sws
+    )
     n_snakes = 1
     bound = best_len  # candidates are pruned against the first snake, as the batched path does
+    qmax = 0.0
+    for j in range(dim):
+        qmax = max(qmax, abs(query[j]))
     for r in range(1, c):
         i = order[r]
         if not chord[i] < bound:
             continue
-        length, _ = _snake_into(nodes[i], query, s, anchors, *model, pcfg, scfg, path, sws)
+        # nor relaxed where it could not win: a snake is a polyline from the node to the query
+        # (its last point a + (b - a) within an ulp of b per coordinate), never shorter than
+        # their chord but for rounding (a relative 1e-14 in the two sums, 1e-15 of the
+        # coordinates in that end), so a chord clearly above the best length loses
+        if chord[i] - best_len > _LOSES_RTOL * (best_len + qmax + chord[i]):
+            continue
+        length, _ = _snake_into(
+            nodes[i], query, s, anchors, anchor_cols, *model, pcfg, scfg, path, sws
+        )
         n_snakes += 1
         if length < best_len:
             best, best_len = i, length
