@@ -18,7 +18,14 @@ from .extend import Counters, Extender, Extension, Step
 from .goals import ConfigurationGoal, Goal
 from .manifold_rrt import ManifoldRRT
 from .metrics import smoothness_nrmse
-from .nearest import ChordKDIndex, KDTree, LinearIndex, NearestIndex, VectorKDIndex
+from .nearest import (
+    ChordKDIndex,
+    KDTree,
+    LinearIndex,
+    NearestIndex,
+    VectorKDIndex,
+    VectorScanIndex,
+)
 from .plotting import plot_tree
 from .problem import PlanningProblem
 from .result import PlanMetrics, PlanResult, PlanStatus
@@ -84,6 +91,7 @@ __all__ = [
     "NearestIndex",
     "LinearIndex",
     "VectorKDIndex",
+    "VectorScanIndex",
     "ChordKDIndex",
     "KDTree",
     "Termination",

@@ -6,6 +6,10 @@ included, the same distance and local path), for a vertex set ``nodes`` (N, D) t
 appending rows and never changes a row (a tree's vertex buffer). An index belongs to one
 vertex set; a shorter set than the last one starts it afresh.
 
+:class:`VectorScanIndex` (cRRT's default) screens every vertex in one compiled pass
+(:mod:`planners.scan`) over its own transposed copy of the vertices and settles the few that may
+be least by the same torch reduction as :meth:`VectorSpace.nearest`.
+
 The sublinear indices keep an incremental KD-tree (:mod:`planners.kdtree`) on the ambient
 coordinates and use it as a candidate filter in front of the space's exact answer:
 
@@ -23,6 +27,7 @@ from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING
 
 import numpy as np
+import torch
 
 if TYPE_CHECKING:
     from .space import CompiledLSMLSpace, Nearest, Space, VectorSpace
@@ -47,6 +52,66 @@ class LinearIndex(NearestIndex):
 
     def nearest(self, query, nodes):
         return self.space.nearest(query, nodes)
+
+
+class VectorScanIndex(NearestIndex):
+    """cRRT's default index: the linear search of :meth:`VectorSpace.nearest`, compiled.
+
+    Every vertex's weighted distance is screened in one pass (:func:`planners.scan.candidates`,
+    no temporaries); the vertices within ``SETTLE_RTOL`` of the least screened distance (every
+    vertex whose torch distance may be least) are settled by the space's torch reduction, the
+    first of the least winning, as in the linear search. A NaN or an overflowing screen settles
+    every vertex, as the linear search does. The index keeps a transposed copy of the rows
+    appended since its last call (a shorter set, or one of another width, starts afresh).
+    """
+
+    SETTLE_RTOL = 1e-9
+
+    def __init__(self, space: VectorSpace) -> None:
+        from . import scan  # Numba, imported where an index is made
+        from .space import Nearest
+
+        self.space = space
+        self._nearest = Nearest
+        self._scan = scan.candidates
+        self._w = np.ascontiguousarray(space.weights, dtype=np.float64)
+        self._norm = int(space.norm)
+        self._reset(len(self._w), 256)
+
+    def _reset(self, dim: int, cap: int) -> None:
+        self._cols = np.empty((dim, cap))
+        self._acc = np.empty(cap)
+        self._out = np.empty(cap, dtype=np.int64)
+        self._n = 0
+        self._diff = np.empty(dim)
+        self._diff_t = torch.from_numpy(self._diff)  # shares memory: the settle's input
+
+    def _sync(self, nodes: np.ndarray) -> None:
+        n, dim = nodes.shape
+        if n < self._n or dim != self._cols.shape[0]:
+            self._reset(dim, max(256, n))
+        if n > self._cols.shape[1]:
+            cap = max(n, 2 * self._cols.shape[1])
+            cols = np.empty((dim, cap))
+            cols[:, : self._n] = self._cols[:, : self._n]
+            self._cols, self._acc = cols, np.empty(cap)
+            self._out = np.empty(cap, dtype=np.int64)
+        if n > self._n:
+            self._cols[:, self._n : n] = nodes[self._n : n].T
+            self._n = n
+
+    def nearest(self, query, nodes):
+        if len(nodes) == 0 or query.dtype != np.float64 or nodes.dtype != np.float64:
+            return self.space.nearest(query, nodes)
+        self._sync(nodes)
+        m = self._scan(
+            self._cols, self._n, query, self._w, self._norm, self.SETTLE_RTOL,
+            self._acc, self._out, self._diff,
+        )  # fmt: skip
+        if m == 1:  # the usual case: one vertex, its weighted difference already computed
+            return self._nearest(int(self._out[0]), float(self.space.reduce(self._diff_t)))
+        near = np.arange(len(nodes)) if m < 0 else self._out[:m].copy()
+        return self.space.settle(query, nodes, near)
 
 
 class KDTree:

@@ -16,7 +16,14 @@ import numpy as np
 import torch
 
 from .exceptions import InvalidConfigError
-from .nearest import ChordKDIndex, LinearIndex, NearestIndex, VectorKDIndex, torch_settle
+from .nearest import (
+    ChordKDIndex,
+    LinearIndex,
+    NearestIndex,
+    VectorKDIndex,
+    VectorScanIndex,
+    torch_settle,
+)
 
 INDEX_KINDS = ("auto", "kdtree", "linear")
 
@@ -107,8 +114,7 @@ class VectorSpace(Space):
 
     def distances_torch(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         """The metric in torch: (N, D), (N, D) or (D,) -> (N,) or ()."""
-        diff = (a - b).abs() * self._w
-        return diff.sum(-1) if self.norm == 1 else torch.linalg.vector_norm(diff, 2, -1)
+        return self.reduce((a - b).abs() * self._w)
 
     def distance(self, a, b):
         return float(self._reduce(self._weighted_diff(a, b)))
@@ -121,8 +127,12 @@ class VectorSpace(Space):
 
     def _reduce(self, diff: np.ndarray) -> torch.Tensor:
         """The torch reduction of :meth:`distances_torch` over the last axis of ``diff``."""
-        t = torch.from_numpy(diff)
-        return t.sum(-1) if self.norm == 1 else torch.linalg.vector_norm(t, 2, -1)
+        return self.reduce(torch.from_numpy(diff))
+
+    def reduce(self, diff: torch.Tensor) -> torch.Tensor:
+        """The metric's torch reduction over the last axis of weighted differences ``|a - b| *
+        w`` (N, D) or (D,): the one definition of every distance of this space."""
+        return diff.sum(-1) if self.norm == 1 else torch.linalg.vector_norm(diff, 2, -1)
 
     def screen(self, a: np.ndarray, b: np.ndarray) -> float:
         """:meth:`distance` in NumPy: equal to it within a relative 1e-13 (not bit-equal)."""
@@ -171,10 +181,11 @@ class VectorSpace(Space):
         return torch_settle(self, query, nodes, near)
 
     def index(self, kind="auto"):
-        # "auto" is the linear screen: in cRRT's 10-D boxes random queries lie far from the
-        # tree, where a KD-tree prunes little; one matrix-vector product over the vertices
-        # was as fast up to 20k vertices (norm 2)
-        return VectorKDIndex(self) if kind == "kdtree" else LinearIndex(self)
+        # "auto" is the compiled linear screen: in cRRT's 10-D boxes random queries lie far
+        # from the tree, where a KD-tree prunes little (benchmarks/bench_planner_scaling.py)
+        if kind == "kdtree":
+            return VectorKDIndex(self)
+        return LinearIndex(self) if kind == "linear" else VectorScanIndex(self)
 
     def steer(self, near, nodes, query, dx):
         if near.distance <= dx:

@@ -11,6 +11,7 @@ from planners import (
     PlanningProblem,
     RRTConfig,
     VectorKDIndex,
+    VectorScanIndex,
     VectorSpace,
     kdtree,
 )
@@ -44,6 +45,49 @@ def test_vector_kd_index_answers_as_the_linear_search(seed, n, dim, norm, grid):
         for q in queries:
             ref, got = space.nearest(q, pts[:m]), index.nearest(q, pts[:m])
             assert (got.index, got.distance) == (ref.index, ref.distance)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 700),
+    dim=st.integers(1, 12),
+    norm=st.sampled_from([1, 2]),
+    grid=st.sampled_from([0.0, 0.5, 0.25]),
+)
+def test_vector_scan_index_answers_as_the_linear_search(seed, n, dim, norm, grid):
+    """Same vertex (ties: the first) and the same distance, bit for bit, as a tree grows past
+    the index's buffer (256 rows)."""
+    pts = _points(seed, n, dim, grid)
+    w = np.random.default_rng(seed + 1).uniform(0.5, 2.0, dim)
+    space = VectorSpace(w, norm)
+    index = VectorScanIndex(space)
+    queries = np.concatenate([_points(seed + 2, 8, dim, grid), pts[: min(n, 3)]])
+    for m in sorted({1, n // 3, n // 2, n}):
+        if m == 0:
+            continue
+        for q in queries:
+            ref, got = space.nearest(q, pts[:m]), index.nearest(q, pts[:m])
+            assert (got.index, got.distance) == (ref.index, ref.distance)
+
+
+@pytest.mark.parametrize("norm", [1, 2])
+@pytest.mark.parametrize(
+    "nodes, query",
+    [
+        ([[1e200, 0.0], [0.0, 0.0], [3e200, 1.0]], [2e200, 0.0]),  # squares overflow
+        ([[1.0, 0.0], [0.0, np.nan], [0.5, 0.5]], [0.4, 0.4]),  # a NaN vertex
+        ([[1.0, 0.0], [0.0, 1.0]], [np.nan, 0.0]),  # a NaN query
+        ([[1e-200, 0.0], [0.0, 0.0], [3e-200, 0.0]], [2e-200, 0.0]),  # subnormal squares
+        ([[0.5, 0.5], [0.25, 0.5], [0.5, 0.5]], [0.5, 0.5]),  # the query is a vertex, twice
+    ],
+)
+def test_vector_scan_index_answers_as_the_linear_search_at_the_edges(norm, nodes, query):
+    nodes, query = np.array(nodes), np.array(query)
+    space = VectorSpace(np.array([1.0, 3.0]), norm)
+    ref, got = space.nearest(query, nodes), VectorScanIndex(space).nearest(query, nodes)
+    assert got.index == ref.index
+    assert got.distance == ref.distance or np.isnan(got.distance) and np.isnan(ref.distance)
 
 
 @settings(max_examples=40, deadline=None)
