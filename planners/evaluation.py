@@ -90,8 +90,9 @@ def evaluate_guarded(
     except Exception as e:  # noqa: BLE001  (a valid property that raises)
         return invalid(f"evaluator's valid raised {type(e).__name__}: {e}", dt)
     if type(raw) is torch.Tensor and raw.dtype == torch.bool and raw.shape == (b,):
-        # the common case, a bool tensor of the right shape: no NaN to look for
-        valid = raw.detach().cpu().clone()
+        # the common case, a bool tensor of the right shape: no NaN to look for (and no
+        # autograd history: a bool tensor never requires grad)
+        valid = raw.clone() if raw.is_cpu else raw.cpu()
         reasons = _reasons(res, b)
         if reasons is None:
             reasons = ["ok" if v else "invalid" for v in valid.tolist()]

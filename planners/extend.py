@@ -103,10 +103,16 @@ class Extender:
         counters: Counters,
         land_on_target: bool,
     ) -> None:
+        from . import step_kernels  # Numba, imported where a planner runs
+
         self.space, self.evaluator, self.goal = space, evaluator, goal
-        self.lower, self.upper, self.dx, self.tiny = lower, upper, dx, tiny
+        self.lower = np.ascontiguousarray(lower, dtype=np.float64)
+        self.upper = np.ascontiguousarray(upper, dtype=np.float64)
+        self.dx, self.tiny = dx, float(tiny)
         self.counters = counters
         self.land_on_target = land_on_target
+        self._classify = step_kernels.classify
+        self._degenerate, self._outside = step_kernels.DEGENERATE, step_kernels.OUTSIDE
 
     def extend(self, tree: Tree, target: np.ndarray) -> Step:
         """One step of ``tree`` toward ``target`` (D,)."""
@@ -119,19 +125,22 @@ class Extender:
             q_new = target.copy()
         else:
             q_new = self.space.steer(near, nodes, target, dx)
-        if float(np.abs(q_new - q_near).max()) <= self.tiny:
+        verdict = self._classify(q_new, q_near, self.lower, self.upper, self.tiny)
+        if verdict == self._degenerate:
             c.n_degenerate += 1
             return Step(Extension.TRAPPED, -1, near.distance)
         c.n_samples += 1
-        if bool(((q_new < self.lower) | (q_new > self.upper)).any()):
+        if verdict == self._outside:
             c.invalid("outside bounds")
             return Step(Extension.TRAPPED, -1, near.distance)
         a, b = (q_new, q_near) if tree.toward_root else (q_near, q_new)
         ev = evaluate_guarded(  # copies: the evaluator cannot write into the tree
-            self.evaluator, torch.from_numpy(a[None].copy()), torch.from_numpy(b[None].copy())
+            self.evaluator,
+            torch.from_numpy(a.reshape(1, -1).copy()),
+            torch.from_numpy(b.reshape(1, -1).copy()),
         )
         c.eval_time += ev.seconds
-        if not bool(ev.valid[0]):
+        if not ev.valid.tolist()[0]:  # a Python bool (indexing the tensor costs more)
             c.invalid(ev.reasons[0])
             return Step(Extension.TRAPPED, -1, near.distance, ev)
         if tree.toward_root and near.index == 0:  # this edge arrives at the goal

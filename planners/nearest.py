@@ -85,6 +85,8 @@ class VectorScanIndex(NearestIndex):
         self._n = 0
         self._diff = np.empty(dim)
         self._diff_t = torch.from_numpy(self._diff)  # shares memory: the settle's input
+        self._dist = np.empty(())
+        self._dist_t = torch.from_numpy(self._dist)  # and its output
 
     def _sync(self, nodes: np.ndarray) -> None:
         n, dim = nodes.shape
@@ -109,7 +111,8 @@ class VectorScanIndex(NearestIndex):
             self._acc, self._out, self._diff,
         )  # fmt: skip
         if m == 1:  # the usual case: one vertex, its weighted difference already computed
-            return self._nearest(int(self._out[0]), float(self.space.reduce(self._diff_t)))
+            self.space.reduce(self._diff_t, out=self._dist_t)
+            return self._nearest(int(self._out[0]), float(self._dist))
         near = np.arange(len(nodes)) if m < 0 else self._out[:m].copy()
         return self.space.settle(query, nodes, near)
 

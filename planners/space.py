@@ -103,7 +103,10 @@ class VectorSpace(Space):
     def __init__(self, weights: np.ndarray, norm: int = 1) -> None:
         if norm not in (1, 2):
             raise InvalidConfigError(f"norm must be 1 or 2; got {norm!r}")
-        self.weights = np.asarray(weights, dtype=np.float64)
+        from .step_kernels import toward, weighted_distance  # Numba, imported where a space is made
+
+        self.weights = np.ascontiguousarray(weights, dtype=np.float64)
+        self._pair_distance, self._toward = weighted_distance, toward
         self._w = torch.from_numpy(self.weights)
         self._w2 = self.weights * self.weights
         self.norm = norm
@@ -129,15 +132,20 @@ class VectorSpace(Space):
         """The torch reduction of :meth:`distances_torch` over the last axis of ``diff``."""
         return self.reduce(torch.from_numpy(diff))
 
-    def reduce(self, diff: torch.Tensor) -> torch.Tensor:
+    def reduce(self, diff: torch.Tensor, out: torch.Tensor | None = None) -> torch.Tensor:
         """The metric's torch reduction over the last axis of weighted differences ``|a - b| *
-        w`` (N, D) or (D,): the one definition of every distance of this space."""
-        return diff.sum(-1) if self.norm == 1 else torch.linalg.vector_norm(diff, 2, -1)
+        w`` (N, D) or (D,), into ``out`` where given: the one definition of every distance of
+        this space."""
+        if self.norm == 1:
+            return torch.sum(diff, -1, out=out)
+        return torch.linalg.vector_norm(diff, 2, -1, out=out)
 
     def screen(self, a: np.ndarray, b: np.ndarray) -> float:
-        """:meth:`distance` in NumPy: equal to it within a relative 1e-13 (not bit-equal)."""
-        diff = np.abs(a - b) * self.weights
-        return float(diff.sum()) if self.norm == 1 else float(np.sqrt(diff @ diff))
+        """:meth:`distance` summed in coordinate order by one compiled call: equal to it within
+        a relative ``(D + 5) * 2**-52`` (not bit-equal)."""
+        return self._pair_distance(
+            np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64), self.weights, self.norm
+        )
 
     def _squared_norms(self, nodes: np.ndarray) -> np.ndarray:
         base = nodes.base if nodes.base is not None else nodes
@@ -182,16 +190,17 @@ class VectorSpace(Space):
 
     def index(self, kind="auto"):
         # "auto" is the compiled linear screen: in cRRT's 10-D boxes random queries lie far
-        # from the tree, where a KD-tree prunes little (benchmarks/bench_planner_scaling.py)
+        # from the tree, where a KD-tree prunes little (benchmarks/bench_planner_scaling.py);
+        # a subclass with its own nearest() is searched by it
         if kind == "kdtree":
             return VectorKDIndex(self)
-        return LinearIndex(self) if kind == "linear" else VectorScanIndex(self)
+        own = type(self).nearest is not VectorSpace.nearest
+        return LinearIndex(self) if kind == "linear" or own else VectorScanIndex(self)
 
     def steer(self, near, nodes, query, dx):
         if near.distance <= dx:
             return query.copy()
-        q_near = nodes[near.index]
-        return q_near + (dx / near.distance) * (query - q_near)
+        return self._toward(nodes[near.index], query, dx / near.distance)
 
 
 class ManifoldSpace(Space):
