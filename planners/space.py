@@ -143,9 +143,8 @@ class VectorSpace(Space):
     def screen(self, a: np.ndarray, b: np.ndarray) -> float:
         """:meth:`distance` summed in coordinate order by one compiled call: equal to it within
         a relative ``(D + 5) * 2**-52`` (not bit-equal)."""
-        return self._pair_distance(
-            np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64), self.weights, self.norm
-        )
+        a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+        return self._pair_distance(a, b, self.weights, self.norm)
 
     def _squared_norms(self, nodes: np.ndarray) -> np.ndarray:
         base = nodes.base if nodes.base is not None else nodes
