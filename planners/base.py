@@ -113,6 +113,7 @@ class TreePlanner:
         self._lower = problem.lower.numpy()
         self._span = (problem.upper - problem.lower).numpy()
         self._upper = problem.upper.numpy()
+        self._dim = problem.dim
         self.space = self._make_space() if space is None else space
         self.clear()
 
@@ -126,7 +127,7 @@ class TreePlanner:
 
     def _random_point(self) -> np.ndarray:
         """A uniform point (D,) in the problem's box."""
-        return self._lower + self.stream.uniform(self.problem.dim) * self._span
+        return self._lower + self.stream.uniform(self._dim) * self._span
 
     def _tiny(self) -> float:
         """A step shorter than this (largest coordinate change) is no step."""
@@ -269,6 +270,7 @@ class TreePlanner:
                 status = PlanStatus.SUCCESS
         stream, random_point, target_of = self.stream, self._random_point, space.target
         screen_rtol = 1 + SCREEN_RTOL
+        screen_bound = max(best_lb, tol) * screen_rtol
         while status is None:
             progress.n_samples = counts.n_samples
             progress.tree_size = len(tree)
@@ -287,12 +289,13 @@ class TreePlanner:
             step = extender.extend(tree, target)
             if step.index < 0:
                 continue
-            qg = tree.vertices[step.index].copy()  # the goal's own copy
+            qg = step.point  # the goal's own copy (the tree holds another)
             # the bound itself only where its estimate may beat the best or meet the tolerance
-            if goal.screen(qg, space) <= max(best_lb, tol) * screen_rtol:
+            if goal.screen(qg, space) <= screen_bound:
                 lb = goal.lower_bound(qg, space)
                 if lb < best_lb:
                     best, best_lb = step.index, lb
+                    screen_bound = max(best_lb, tol) * screen_rtol
                 if lb <= tol and goal.distance(qg, space) <= tol and goal.accept(qg):
                     if arrive(step.index, step.evaluation):
                         status = PlanStatus.SUCCESS

@@ -63,12 +63,15 @@ class Step:
         index: the new vertex's index (-1 when trapped).
         distance: the distance from the nearest vertex to the target.
         evaluation: the evaluation of the edge (None where none ran).
+        point: (D,) the new vertex, an array of its own (the tree holds another copy); None
+            when trapped.
     """
 
     state: Extension
     index: int = -1
     distance: float = 0.0
     evaluation: GuardedEvaluation | None = None
+    point: np.ndarray | None = None
 
 
 class Extender:
@@ -149,4 +152,5 @@ class Extender:
                 c.invalid(f"goal arrival: {why}")
                 return Step(Extension.TRAPPED, -1, near.distance, ev)
         i = tree.add(q_new, near.index)
-        return Step(Extension.REACHED if reached else Extension.ADVANCED, i, near.distance, ev)
+        state = Extension.REACHED if reached else Extension.ADVANCED
+        return Step(state, i, near.distance, ev, q_new)

@@ -61,8 +61,8 @@ class VectorScanIndex(NearestIndex):
     no temporaries); the vertices within ``SETTLE_RTOL`` of the least screened distance (every
     vertex whose torch distance may be least) are settled by the space's torch reduction, the
     first of the least winning, as in the linear search. A NaN or an overflowing screen settles
-    every vertex, as the linear search does. The index keeps a transposed copy of the rows
-    appended since its last call (a shorter set, or one of another width, starts afresh).
+    every vertex, as the linear search does. The index keeps a transposed copy of the vertices,
+    to which each call appends the rows appended since the last (a shorter set starts afresh).
     """
 
     SETTLE_RTOL = 1e-9
@@ -88,9 +88,10 @@ class VectorScanIndex(NearestIndex):
         self._dist = np.empty(())
         self._dist_t = torch.from_numpy(self._dist)  # and its output
 
-    def _sync(self, nodes: np.ndarray) -> None:
-        n, dim = nodes.shape
-        if n < self._n or dim != self._cols.shape[0]:
+    def _make_room(self, n: int) -> None:
+        """Start afresh for a shorter vertex set; grow the buffers to hold n rows."""
+        dim = len(self._w)
+        if n < self._n:
             self._reset(dim, max(256, n))
         if n > self._cols.shape[1]:
             cap = max(n, 2 * self._cols.shape[1])
@@ -98,22 +99,28 @@ class VectorScanIndex(NearestIndex):
             cols[:, : self._n] = self._cols[:, : self._n]
             self._cols, self._acc = cols, np.empty(cap)
             self._out = np.empty(cap, dtype=np.int64)
-        if n > self._n:
-            self._cols[:, self._n : n] = nodes[self._n : n].T
-            self._n = n
 
     def nearest(self, query, nodes):
-        if len(nodes) == 0 or query.dtype != np.float64 or nodes.dtype != np.float64:
+        n, w = len(nodes), self._w
+        if (  # what the kernel does not take: the linear search answers (or raises)
+            n == 0
+            or nodes.dtype != np.float64
+            or query.dtype != np.float64
+            or nodes.shape[1:] != w.shape
+            or query.shape != w.shape
+        ):
             return self.space.nearest(query, nodes)
-        self._sync(nodes)
+        if n > self._cols.shape[1] or n < self._n:
+            self._make_room(n)
         m = self._scan(
-            self._cols, self._n, query, self._w, self._norm, self.SETTLE_RTOL,
+            self._cols, self._n, nodes, query, w, self._norm, self.SETTLE_RTOL,
             self._acc, self._out, self._diff,
         )  # fmt: skip
+        self._n = n  # the kernel copied the rows appended since the last call
         if m == 1:  # the usual case: one vertex, its weighted difference already computed
             self.space.reduce(self._diff_t, out=self._dist_t)
             return self._nearest(int(self._out[0]), float(self._dist))
-        near = np.arange(len(nodes)) if m < 0 else self._out[:m].copy()
+        near = np.arange(n) if m < 0 else self._out[:m].copy()
         return self.space.settle(query, nodes, near)
 
 

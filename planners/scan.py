@@ -32,12 +32,15 @@ _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 
 
 @njit(**_JIT)
-def candidates(cols, n, q, w, norm, rtol, acc, out, diff):
-    """The rows that may be nearest to q under the weighted L1 (norm 1) or L2 (norm 2) metric.
+def candidates(cols, n_copied, nodes, q, w, norm, rtol, acc, out, diff):
+    """The rows of nodes that may be nearest to q under the weighted L1 (norm 1) or L2 (norm 2)
+    metric.
 
     Args:
-        cols: (D, C) the vertices' coordinates, vertex i in column i (C >= n).
-        n: how many vertices.
+        cols: (D, C) the vertices' coordinates, vertex i in column i (C >= N); the first
+            ``n_copied`` columns already hold rows of nodes, the others are copied here.
+        n_copied: how many rows of nodes cols holds.
+        nodes: (N, D) the vertices.
         q: (D,) the query.
         w: (D,) the positive weights.
         norm: 1 or 2.
@@ -50,7 +53,10 @@ def candidates(cols, n, q, w, norm, rtol, acc, out, diff):
     Returns:
         m, the number of candidates (-1: a NaN, or a least distance above ``HUGE``: settle all).
     """
-    dim = q.shape[0]
+    n, dim = nodes.shape
+    for i in range(n_copied, n):
+        for j in range(dim):
+            cols[j, i] = nodes[i, j]
     for i in range(n):
         acc[i] = 0.0
     for j in range(dim):
