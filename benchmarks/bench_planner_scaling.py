@@ -8,10 +8,10 @@ crosses a thin slab between start and goal (one comparison), so that the trees c
 grow to full size. A termination condition stamps the process's CPU clock (other processes'
 load does not count) before every iteration; the cost
 per iteration at tree size N is the median of the iterations that ran while the tree(s) held
-N +- 5 % vertices (both trees together for Connect), less the evaluator's time. Both
-nearest-vertex indices, "kdtree" and "linear" (the reference), run in the same process, one
-after the other per planner ("auto", the default, is the KD-tree for mRRT and the linear
-screen for cRRT).
+N +- 5 % vertices (both trees together for Connect), less the evaluator's time. The
+nearest-vertex indices run in the same process, one after the other per planner: "auto" (the
+default: the KD-tree in front of mRRT's snakes, the compiled linear screen for cRRT), "kdtree"
+and "linear" (the reference).
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_planner_scaling.py [--max-size 20000]
 """
@@ -127,7 +127,7 @@ def main() -> None:
     ap.add_argument(
         "--planners", nargs="+", default=["cRRT", "mRRT", "cRRT-Connect", "mRRT-Connect"]
     )
-    ap.add_argument("--indices", nargs="+", default=["kdtree", "linear"])
+    ap.add_argument("--indices", nargs="+", default=["auto", "kdtree", "linear"])
     args = ap.parse_args()
     torch.set_num_threads(1)
     model = torchmanifold.load(MODEL)
@@ -146,7 +146,7 @@ def main() -> None:
             ratio = row[-1] / row[1] if len(row) > 1 and row[1] > 0 else float("nan")
             cells = "".join(f"{1e3 * v:9.3f}" for v in row)
             print(f"{name:13s} {index:7s} {cells}   {ratio:6.2f}", flush=True)
-    print("target: 20k/1k <= 1.5 for cRRT and mRRT with the kdtree index")
+    print("target: 20k/1k <= 1.5 for cRRT and mRRT with the default index (auto)")
 
 
 if __name__ == "__main__":
