@@ -11,7 +11,9 @@ per iteration at tree size N is the median of the iterations that ran while the 
 N +- 5 % vertices (both trees together for Connect), less the evaluator's time. The
 nearest-vertex indices run in the same process, one after the other per planner: "auto" (the
 default: the KD-tree in front of mRRT's snakes, the compiled linear screen for cRRT), "kdtree"
-and "linear" (the reference).
+and "linear" (the reference). Each row is run ``--reps`` times, the rows taking turns, and
+the median of its runs is printed (the machine's load drifts over a run: one run's 1k window
+lasts a fraction of a second).
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_planner_scaling.py [--max-size 20000]
 """
@@ -128,6 +130,7 @@ def main() -> None:
         "--planners", nargs="+", default=["cRRT", "mRRT", "cRRT-Connect", "mRRT-Connect"]
     )
     ap.add_argument("--indices", nargs="+", default=["auto", "kdtree", "linear"])
+    ap.add_argument("--reps", type=int, default=3, help="runs per row (the median is printed)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     model = torchmanifold.load(MODEL)
@@ -138,14 +141,18 @@ def main() -> None:
         for index in args.indices:
             grow(name, model, index, 300, dx)
     print("CPU ms per iteration (overhead, evaluator time removed) at tree size (vertices)")
+    print(f"(median over {args.reps} runs, the runs of all rows interleaved)")
     print("planner       index   " + "".join(f"{s:>9d}" for s in sizes) + "  last/1k", flush=True)
-    for name in args.planners:
-        for index in args.indices:
+    rows = {(name, index): [] for name in args.planners for index in args.indices}
+    for _ in range(args.reps):  # one run of every row per round: load drifts hit all rows
+        for name, index in rows:
             t, samples, size, per_eval = grow(name, model, index, int(sizes[-1] * 1.06) + 10, dx)
-            row = [at_size(t, samples, size, s, per_eval) for s in sizes]
-            ratio = row[-1] / row[1] if len(row) > 1 and row[1] > 0 else float("nan")
-            cells = "".join(f"{1e3 * v:9.3f}" for v in row)
-            print(f"{name:13s} {index:7s} {cells}   {ratio:6.2f}", flush=True)
+            rows[name, index].append([at_size(t, samples, size, s, per_eval) for s in sizes])
+    for (name, index), runs in rows.items():
+        row = np.median(np.asarray(runs), axis=0)
+        ratio = row[-1] / row[1] if len(row) > 1 and row[1] > 0 else float("nan")
+        cells = "".join(f"{1e3 * v:9.3f}" for v in row)
+        print(f"{name:13s} {index:7s} {cells}   {ratio:6.2f}", flush=True)
     print("target: 20k/1k <= 1.5 for cRRT and mRRT with the default index (auto)")
 
 

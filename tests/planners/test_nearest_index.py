@@ -111,9 +111,10 @@ def test_chord_knn_is_the_stable_argsort_prefix(seed, n, dim, k, grid):
         assert d.tolist() == chord[want].tolist()
 
 
-def test_an_index_starts_afresh_on_a_shorter_vertex_set():
+@pytest.mark.parametrize("kind", [VectorKDIndex, VectorScanIndex])
+def test_an_index_starts_afresh_on_a_shorter_vertex_set(kind):
     space = VectorSpace(np.ones(3), 2)
-    index = VectorKDIndex(space)
+    index = kind(space)
     a, b = _points(0, 200, 3, 0.0), _points(1, 150, 3, 0.0)
     q = np.zeros(3)
     index.nearest(q, a)
