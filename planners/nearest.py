@@ -7,8 +7,8 @@ appending rows and never changes a row (a tree's vertex buffer). An index belong
 vertex set; a shorter set than the last one starts it afresh.
 
 :class:`VectorScanIndex` (cRRT's default) screens every vertex in one compiled pass
-(:mod:`planners.scan`) over its own transposed copy of the vertices and settles the few that may
-be least by the same torch reduction as :meth:`VectorSpace.nearest`.
+(:mod:`planners.scan`) over its own float32 transposed copy of the vertices and settles the few
+that may be least by the same torch reduction as :meth:`VectorSpace.nearest`.
 
 The sublinear indices keep an incremental KD-tree (:mod:`planners.kdtree`) on the ambient
 coordinates and use it as a candidate filter in front of the space's exact answer:
@@ -74,13 +74,17 @@ class VectorScanIndex(NearestIndex):
         self.space = space
         self._nearest = Nearest
         self._scan = scan.candidates
+        self._block = scan.BLOCK
         self._w = np.ascontiguousarray(space.weights, dtype=np.float64)
         self._norm = int(space.norm)
         self._reset(len(self._w), 256)
 
     def _reset(self, dim: int, cap: int) -> None:
-        self._cols = np.empty((dim, cap))
+        self._cols = np.empty((dim, cap), dtype=np.float32)
+        self._colmax = np.zeros(dim)
         self._acc = np.empty(cap)
+        self._bmin = np.empty(cap // self._block + 1, dtype=np.float32)
+        self._blk = np.empty(self._block, dtype=np.float32)
         self._out = np.empty(cap, dtype=np.int64)
         self._n = 0
         self._diff = np.empty(dim)
@@ -95,10 +99,11 @@ class VectorScanIndex(NearestIndex):
             self._reset(dim, max(256, n))
         if n > self._cols.shape[1]:
             cap = max(n, 2 * self._cols.shape[1])
-            cols = np.empty((dim, cap))
+            cols = np.empty((dim, cap), dtype=np.float32)
             cols[:, : self._n] = self._cols[:, : self._n]
             self._cols, self._acc = cols, np.empty(cap)
             self._out = np.empty(cap, dtype=np.int64)
+            self._bmin = np.empty(cap // self._block + 1, dtype=np.float32)
 
     def nearest(self, query, nodes):
         n, w = len(nodes), self._w
@@ -113,8 +118,8 @@ class VectorScanIndex(NearestIndex):
         if n > self._cols.shape[1] or n < self._n:
             self._make_room(n)
         m = self._scan(
-            self._cols, self._n, nodes, query, w, self._norm, self.SETTLE_RTOL,
-            self._acc, self._out, self._diff,
+            self._cols, self._colmax, self._n, nodes, query, w, self._norm, self.SETTLE_RTOL,
+            self._acc, self._out, self._diff, self._bmin, self._blk,
         )  # fmt: skip
         self._n = n  # the kernel copied the rows appended since the last call
         if m == 1:  # the usual case: one vertex, its weighted difference already computed
