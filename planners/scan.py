@@ -29,8 +29,9 @@ gamma_D, plus 2 D eta for the squares' underflow (norm 2: at most ``S = sqrt(4 D
 distance units). So, with ``kappa = gamma_(D+8)`` and ``K = (1 + kappa)**2 - 1``, the screened
 distance a (the float32 sum, its square root taken exactly for norm 2) satisfies
 ``|a - r| <= K r + E'``, ``E' = (1 + kappa) E + S``. The path is taken only where no coordinate
-is NaN or infinite and ``(M_j + |q_j|) w_j <= 1e15`` for every j, so no float32 term or sum
-overflows (D below 1e8), and only for ``(D + 8) u < 0.01``.
+is NaN or infinite and ``M_j + |q_j|``, ``(M_j + |q_j|) w_j`` and ``w_j`` are at most 1e15 for
+every j, so no float32 coordinate, term or sum overflows (D below 1e8), and only for
+``(D + 8) u < 0.01``.
 
 Which rows it keeps. Let k be the row of least float64 screen s (the rows returned lie within
 ``(1 + rtol)**3 (1 + 1e-9) = F`` times r_k, plus 3 ``SLACK``, in exact distance: the float64
@@ -137,9 +138,9 @@ def _bound32(colmax, q, w, norm):
     g3 = 3 * _U32 / (1.0 - 3 * _U32)
     e = 0.0
     for j in range(dim):
-        big = (colmax[j] + abs(q[j])) * w[j]
-        if not (big <= LIMIT32 and w[j] >= 1e-30):  # NaN, inf, overflow or underflow
-            return -1.0
+        span = colmax[j] + abs(q[j])
+        if not (span <= LIMIT32 and span * w[j] <= LIMIT32 and 1e-30 <= w[j] <= LIMIT32):
+            return -1.0  # NaN, inf, a float32 overflow or a subnormal weight
         ej = ((_U32 * (colmax[j] + abs(q[j])) + 2 * _ETA32) * w[j] + _ETA32) * (1.0 + g3)
         e += ej if norm == 1 else ej * ej
     if norm == 2:

@@ -96,19 +96,31 @@ def _float64_candidates(nodes, query, w, norm, rtol):
     return np.flatnonzero(acc <= lim)
 
 
+def _candidates(nodes, query, w, norm):
+    c, dim = nodes.shape
+    out = np.empty(c, dtype=np.int64)
+    m = scan.candidates(
+        np.empty((dim, c), dtype=np.float32), np.zeros(dim), 0, nodes, query, w, norm, 1e-9,
+        np.empty(c), out, np.empty(dim), np.empty(c // scan.BLOCK + 1, dtype=np.float32),
+        np.empty(scan.BLOCK, dtype=np.float32),
+    )  # fmt: skip
+    return out[:m].tolist()
+
+
 @settings(max_examples=40, deadline=None)
 @given(**_near_ties)
 def test_the_screen_keeps_exactly_the_float64_screens_candidates(
     seed, n, dim, norm, scale, spread, wide
 ):
     nodes, query, w = _near_tie_case(seed, n, dim, scale, spread, wide)
-    c = len(nodes)
-    cols = np.empty((dim, c), dtype=np.float32)
-    out = np.empty(c, dtype=np.int64)
-    m = scan.candidates(
-        cols, np.zeros(dim), 0, nodes, query, w, norm, 1e-9, np.empty(c), out, np.empty(dim),
-        np.empty(c // scan.BLOCK + 1, dtype=np.float32), np.empty(scan.BLOCK, dtype=np.float32),
-    )  # fmt: skip
     with np.errstate(over="ignore", under="ignore"):
         want = _float64_candidates(nodes, query, w, norm, 1e-9)
-    assert out[:m].tolist() == want.tolist()
+    assert _candidates(nodes, query, w, norm) == want.tolist()
+
+
+def test_coordinates_beyond_float32_with_tiny_weights_are_screened_in_float64():
+    """1e39 overflows float32 while its weighted terms (w = 1e-30) are small."""
+    nodes = np.array([[3e39, 0.0], [1e39, 0.0], [2.5e39, 1.0]])
+    query, w = np.array([2e39, 0.0]), np.array([1e-30, 1e-30])
+    for norm in (1, 2):
+        assert _candidates(nodes, query, w, norm) == [1]
