@@ -123,4 +123,5 @@ def test_coordinates_beyond_float32_with_tiny_weights_are_screened_in_float64():
     nodes = np.array([[3e39, 0.0], [1e39, 0.0], [2.5e39, 1.0]])
     query, w = np.array([2e39, 0.0]), np.array([1e-30, 1e-30])
     for norm in (1, 2):
-        assert _candidates(nodes, query, w, norm) == [1]
+        want = _float64_candidates(nodes, query, w, norm, 1e-9).tolist()
+        assert _candidates(nodes, query, w, norm) == want == [2]
