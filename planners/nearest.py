@@ -61,8 +61,9 @@ class VectorScanIndex(NearestIndex):
     no temporaries); the vertices within ``SETTLE_RTOL`` of the least screened distance (every
     vertex whose torch distance may be least) are settled by the space's torch reduction, the
     first of the least winning, as in the linear search. A NaN or an overflowing screen settles
-    every vertex, as the linear search does. The index keeps a transposed copy of the vertices,
-    to which each call appends the rows appended since the last (a shorter set starts afresh).
+    every vertex, as the linear search does. The index keeps a float32 transposed copy of the
+    vertices, to which each call appends the rows appended since the last (a shorter set starts
+    afresh).
     """
 
     SETTLE_RTOL = 1e-9

@@ -7,8 +7,8 @@ over blocks of ``BLOCK`` rows: a block's D coordinates are accumulated into a bl
 stays in L1, and only the block's least value is kept. Its candidates (every row within the
 screen's error bound of the least) are then screened again in float64 from the vertices
 themselves, each row's terms summed in coordinate order, and those within ``rtol`` of the least
-float64 screen are returned: the very rows the float64-only screen returns (``_screen64``, also
-the path taken where the float32 screen's bound does not hold).
+float64 screen are returned: the very rows a float64 screen of every row returns (the path
+taken where the float32 screen's bound does not hold).
 
 Why this is only a screen: :class:`~planners.VectorSpace` defines its distances by a torch
 reduction, whose summation order is torch's (and its CPU's) own. A computed sum of nonnegative
