@@ -195,6 +195,9 @@ def mrrt_on_kick(seeds: int, split: bool = False) -> None:
     problem = PlanningProblem(t(demos.start), t(demos.goal), t(box[0]), t(box[1]), dx)
     stats = {"mRRT": [], "mRRT-Connect": []}
     timer = None
+    warm = ManifoldRRTConfig(step_size=dx, max_iterations=20, seed=0, manifold_tolerance=0.05)
+    for cls in (ManifoldRRT, ManifoldRRTConnect):  # compile (or load) the kernels untimed
+        cls(problem, ev, model, warm).solve()
     for seed in range(seeds):
         for name in stats:
             cfg = ManifoldRRTConfig(
