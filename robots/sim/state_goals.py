@@ -135,38 +135,75 @@ class WorldPlacementGoal(_HeldGoal):
         self.target_velocity = np.zeros_like(self.target)
         self._ik = None
 
+    LIFT = 0.02
+    """[m] how high the second step's steering lifts a swing sole above the stance sole."""
+
     def target_for(self, state) -> np.ndarray | None:
-        """(dim,) the configuration that lands the swing sole on its placement from ``state``,
-        or None (then the goal bias aims at :attr:`target`): with exactly one sole on the
-        ground, the leg IK (:class:`robots.sim.LegIK`, soles parallel to the root body) of the
-        stance sole where it is and the swing sole above its placement (x, y), at the stance
-        sole's height plus the lesser of its present height and its horizontal distance to
-        the placement, so that it comes down as it arrives. None in double or no support, or
-        where the IK finds no configuration within the joint limits."""
+        """(dim,) the configuration the goal bias aims at from ``state``, or None (then it aims
+        at :attr:`target`); the leg IK (:class:`robots.sim.LegIK`, soles parallel to the root
+        body) of:
+
+        - one sole on the ground (the stance): the stance sole where it is and the swing sole
+          above its placement (x, y), at the stance sole's height plus the lesser of its
+          present height and its horizontal distance to the placement, so that it comes down
+          as it arrives;
+        - both on the ground, one within ``tolerance`` of its placement (it has landed: the
+          stance) and the other not: the weight shift before the next step. Both soles where
+          they are and the root moved horizontally by the stance sole's centre minus the
+          centre of mass (the pelvis over the stance sole); once the capture point lies inside
+          the stance sole alone (:meth:`robots.sim.StatefulRollout.capturable_on`), the swing
+          sole also lifted :attr:`LIFT` above the stance sole's height where it is.
+
+        None in other double support, in no support, or where the IK finds no configuration
+        within the joint limits (for the weight shift: where it reaches none of 1, 1/2 and 1/4
+        of the shift)."""
+        down = self.rollout.contacts(state)
+        sites = self.rollout.sites(state)
+        pos, rot = self.rollout.root_frame(state)
+        if sum(down.values()) == 1:
+            stance = next(s for s, v in down.items() if v)
+            swing = next(s for s, v in down.items() if not v)
+            p_st, p_sw = sites[stance], sites[swing]
+            horizontal = float(np.linalg.norm(p_sw[:2] - self.feet[swing]))
+            height = min(max(float(p_sw[2] - p_st[2]), 0.0), horizontal)
+            want = np.array([*self.feet[swing], p_st[2] + height])
+            targets = {stance: rot.T @ (p_st - pos), swing: rot.T @ (want - pos)}
+        elif all(down.values()):
+            err = self.errors(state)
+            landed = [s for s, e in err.items() if e <= self.tolerance]
+            if len(landed) != 1:
+                return None
+            stance = landed[0]
+            swing = next(s for s in err if s != stance)
+            com, _ = self.rollout.balance(state)
+            want = sites[swing].copy()
+            if self.rollout.capturable_on(state, stance):
+                want[2] = sites[stance][2] + self.LIFT
+            for part in (1.0, 0.5, 0.25):  # as much of the shift as the legs reach
+                root = pos + part * np.array([*(sites[stance][:2] - com), 0.0])
+                targets = {stance: rot.T @ (sites[stance] - root), swing: rot.T @ (want - root)}
+                q = self._solve(targets, state)
+                if q is not None:
+                    return q
+            return None
+        else:
+            return None
+        return self._solve(targets, state)
+
+    def _solve(self, targets: dict, state) -> np.ndarray | None:
+        """The leg IK of {side: (3,) root-frame sole target [m]} from ``state``'s
+        configuration, or None where it finds none within the joint limits."""
         from ..exceptions import RobotError
 
-        down = self.rollout.contacts(state)
-        if sum(down.values()) != 1:
-            return None
-        stance = next(s for s, v in down.items() if v)
-        swing = next(s for s, v in down.items() if not v)
-        sites = self.rollout.sites(state)
-        p_st, p_sw = sites[stance], sites[swing]
-        horizontal = float(np.linalg.norm(p_sw[:2] - self.feet[swing]))
-        height = min(max(float(p_sw[2] - p_st[2]), 0.0), horizontal)
-        want = np.array([*self.feet[swing], p_st[2] + height])
-        pos, rot = self.rollout.root_frame(state)
-        targets = {stance: rot.T @ (p_st - pos), swing: rot.T @ (want - pos)}
         if self._ik is None:
             from .ik import LegIK
 
             self._ik = LegIK(self.rollout.robot)
         try:
-            q = self._ik.solve(np.stack([targets[Support.LEFT], targets[Support.RIGHT]]),
-                               self.rollout.configuration(state))  # fmt: skip
+            return self._ik.solve(np.stack([targets[Support.LEFT], targets[Support.RIGHT]]),
+                                  self.rollout.configuration(state))  # fmt: skip
         except RobotError:
             return None
-        return q
 
     def errors(self, state) -> dict:
         """{side: horizontal error of that sole [m]}."""

@@ -219,6 +219,24 @@ class StatefulRollout:
         b = self.robot.root_body
         return d.xpos[b].copy(), d.xmat[b].reshape(3, 3).copy()
 
+    def balance(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """((2,) centre of mass, (2,) capture point) of a state, horizontal, world [m]."""
+        m, d = self.robot.model, self._scratch
+        mujoco.mj_setState(m, d, np.asarray(state), INTEGRATION)
+        mujoco.mj_forward(m, d)
+        cp = self.capture_point(d)
+        return d.subtree_com[self.robot.root_body][:2].copy(), cp
+
+    def capturable_on(self, state, side: Support) -> bool:
+        """Whether a state's capture point lies inside ``side``'s sole alone (by the
+        thresholds' capture margin, 0 where it is None): would lifting the other sole here
+        pass the segments' capture check?"""
+        m, d = self.robot.model, self._scratch
+        mujoco.mj_setState(m, d, np.asarray(state), INTEGRATION)
+        mujoco.mj_forward(m, d)
+        margin = self.config.capture_margin or 0.0
+        return self._capturable(d, side is Support.LEFT, side is Support.RIGHT, margin)
+
     # -- segments ----------------------------------------------------------------------------
     def commands(self, state, q_target) -> np.ndarray:
         """(n_steps, nu) servo commands of a segment from ``state`` toward ``q_target``."""

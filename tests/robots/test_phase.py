@@ -189,4 +189,29 @@ def test_the_goal_bias_lands_a_swing_sole_on_its_placement(rollout, robot, kick)
     soles = pos + LegIK(robot).sole_positions(q) @ rot.T  # (2, 3) in the world
     assert soles[0][:2] == pytest.approx(want, abs=1e-6)  # the swing sole over its mark
     assert soles[1] == pytest.approx(sites[Support.RIGHT], abs=1e-6)  # the stance one stays
-    assert g.target_for(rollout.root_state()) is None  # double support: the fixed target
+
+
+def test_after_a_landing_the_goal_bias_shifts_the_pelvis_over_the_landed_sole(rollout, robot):
+    from robots.sim import LegIK
+
+    root = rollout.root_state()  # both soles down; the left one is on its mark already
+    sites = rollout.sites(root)
+    g = WorldPlacementGoal(rollout, sites[Support.LEFT], sites[Support.RIGHT] + [0.05, 0, 0],
+                           rollout.configuration(root))  # fmt: skip
+    assert not rollout.capturable_on(root, Support.LEFT)  # standing on both: no lift yet
+    q = g.target_for(root)
+    pos, rot = rollout.root_frame(root)
+    com, _ = rollout.balance(root)
+    shift = np.array([*(sites[Support.LEFT][:2] - com), 0.0])
+    assert np.linalg.norm(shift) > 0.03  # the CoM stands between the soles
+    feet = LegIK(robot).sole_positions(q)  # (2, 3) root frame
+    # both soles stay where they stand, under a pelvis moved toward the left sole by (part of,
+    # as far as the legs reach) the CoM's offset to it
+    moved = [part for part in (1.0, 0.5, 0.25)
+             if np.allclose(pos + part * shift + feet @ rot.T,
+                            [sites[Support.LEFT], sites[Support.RIGHT]], atol=1e-6)]  # fmt: skip
+    assert moved, "the soles moved, or the pelvis moved otherwise"
+    both_off = WorldPlacementGoal(rollout, sites[Support.LEFT] + [0.05, 0, 0],
+                                  sites[Support.RIGHT] + [0.05, 0, 0],
+                                  rollout.configuration(root))  # fmt: skip
+    assert both_off.target_for(root) is None  # the first step: the fixed target
