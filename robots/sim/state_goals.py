@@ -138,6 +138,11 @@ class WorldPlacementGoal(_HeldGoal):
     LIFT = 0.02
     """[m] how high the second step's steering lifts a swing sole above the stance sole."""
 
+    SHIFT = 0.005
+    """[m] the most the weight shift moves the pelvis in one goal-biased step: one segment
+    (0.04 s on the KHR-2HV) moving it 45 mm, the whole way over the stance sole, would throw
+    the capture point (the CoM moved on by its velocity) out of the support."""
+
     def target_for(self, state) -> np.ndarray | None:
         """(dim,) the configuration the goal bias aims at from ``state``, or None (then it aims
         at :attr:`target`); the leg IK (:class:`robots.sim.LegIK`, soles parallel to the root
@@ -179,8 +184,10 @@ class WorldPlacementGoal(_HeldGoal):
             want = sites[swing].copy()
             if self.rollout.capturable_on(state, stance):
                 want[2] = sites[stance][2] + self.LIFT
+            shift = sites[stance][:2] - com
+            shift *= min(1.0, self.SHIFT / max(float(np.linalg.norm(shift)), 1e-12))
             for part in (1.0, 0.5, 0.25):  # as much of the shift as the legs reach
-                root = pos + part * np.array([*(sites[stance][:2] - com), 0.0])
+                root = pos + part * np.array([*shift, 0.0])
                 targets = {stance: rot.T @ (sites[stance] - root), swing: rot.T @ (want - root)}
                 q = self._solve(targets, state)
                 if q is not None:

@@ -202,11 +202,12 @@ def test_after_a_landing_the_goal_bias_shifts_the_pelvis_over_the_landed_sole(ro
     q = g.target_for(root)
     pos, rot = rollout.root_frame(root)
     com, _ = rollout.balance(root)
-    shift = np.array([*(sites[Support.LEFT][:2] - com), 0.0])
-    assert np.linalg.norm(shift) > 0.03  # the CoM stands between the soles
+    offset = np.array([*(sites[Support.LEFT][:2] - com), 0.0])
+    assert np.linalg.norm(offset) > 0.03  # the CoM stands between the soles
+    shift = offset * (g.SHIFT / np.linalg.norm(offset))  # the most one step moves the pelvis
     feet = LegIK(robot).sole_positions(q)  # (2, 3) root frame
     # both soles stay where they stand, under a pelvis moved toward the left sole by (part of,
-    # as far as the legs reach) the CoM's offset to it
+    # as far as the legs reach) SHIFT along the CoM's offset to it
     moved = [part for part in (1.0, 0.5, 0.25)
              if np.allclose(pos + part * shift + feet @ rot.T,
                             [sites[Support.LEFT], sites[Support.RIGHT]], atol=1e-6)]  # fmt: skip
