@@ -140,7 +140,7 @@ class WorldPlacementGoal(_HeldGoal):
 
     SHIFT = 0.005
     """[m] the most the weight shift moves the pelvis in one goal-biased step: one segment
-    (0.04 s on the KHR-2HV) moving it 45 mm, the whole way over the stance sole, would throw
+    (0.04 s) moving it 45 mm, the whole way over the stance sole (measured on a walk), would throw
     the capture point (the CoM moved on by its velocity) out of the support."""
 
     def target_for(self, state) -> np.ndarray | None:
