@@ -154,8 +154,9 @@ class WorldPlacementGoal(_HeldGoal):
           as it arrives;
         - both on the ground, one within ``tolerance`` of its placement (it has landed: the
           stance) and the other not: the weight shift before the next step. Both soles where
-          they are and the root moved horizontally by the stance sole's centre minus the
-          centre of mass (the pelvis over the stance sole); once the capture point lies inside
+          they are and the root moved horizontally toward the stance sole by its centre minus
+          the centre of mass, at most :attr:`SHIFT` (the pelvis on its way over the stance
+          sole); once the capture point lies inside
           the stance sole alone (:meth:`robots.sim.StatefulRollout.capturable_on`), the swing
           sole also lifted :attr:`LIFT` above the stance sole's height where it is.
 
