@@ -116,6 +116,7 @@ class Extender:
         self.land_on_target = land_on_target
         self._classify = step_kernels.classify
         self._degenerate, self._outside = step_kernels.DEGENERATE, step_kernels.OUTSIDE
+        self._classify(self.lower, self.upper, self.lower, self.upper, self.tiny)  # compile now
 
     def extend(self, tree: Tree, target: np.ndarray) -> Step:
         """One step of ``tree`` toward ``target`` (D,)."""

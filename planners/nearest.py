@@ -78,7 +78,10 @@ class VectorScanIndex(NearestIndex):
         self._block = scan.BLOCK
         self._w = np.ascontiguousarray(space.weights, dtype=np.float64)
         self._norm = int(space.norm)
-        self._reset(len(self._w), 256)
+        dim = len(self._w)
+        self._reset(dim, 256)
+        self.nearest(np.zeros(dim), np.zeros((1, dim)))  # compile or load the kernel, untimed
+        self._reset(dim, 256)
 
     def _reset(self, dim: int, cap: int) -> None:
         self._cols = np.empty((dim, cap), dtype=np.float32)

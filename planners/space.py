@@ -107,6 +107,8 @@ class VectorSpace(Space):
 
         self.weights = np.ascontiguousarray(weights, dtype=np.float64)
         self._pair_distance, self._toward = weighted_distance, toward
+        w = self.weights  # compile or load the kernels here, not inside a planner's timed solve
+        weighted_distance(w, w, w, norm), toward(w, w, 0.5)
         self._w = torch.from_numpy(self.weights)
         self._w2 = self.weights * self.weights
         self.norm = norm

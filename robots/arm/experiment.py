@@ -23,8 +23,9 @@ redundant joint; together they sample the 2-D sheet of configurations that put t
 that plane, which is what LSML can learn from them (the true constraint's manifold is 5-D for
 carry and 3-D for wipe, but the demonstrations do not span it).
 
-The warping field is solved exactly (``theta_solver="ridge"``) on 25 RBF centres. The arm's
-violations are tiny (the demonstrations tilt the cup by 0.005 deg), so the field has to be
+The warping field is solved in closed form (``theta_solver="ridge"``, the regularised
+least-squares optimum) on 25 RBF centres. The arm's violations are tiny (the demonstrations
+tilt the cup by 0.005 deg), so the field has to be
 accurate to about 1e-4 rad between the loops: the default's 250 Adam steps leave it short of
 the optimum, and more centres (50, 100) fit the servos' tracking noise and bend the field
 between the loops; both made mRRT's paths tilt 3-20x the demonstrations. Measured by

@@ -120,14 +120,23 @@ DURATION_ROW = "Motion duration [s]"
 """The row of the executed motions' mean duration (shown when a stateful planner runs)."""
 
 
+def _paper_tasks() -> str:
+    """The tasks of the paper's Table 1, as a list in words."""
+    return ", ".join(PAPER_TABLE1["path_length"])
+
+
 def demonstration_duration(setup: dict) -> float | None:
     """The duration of a task's first (training) demonstration [s], from its setup as JSON;
     None where its demonstrations cannot be read again (a task built in memory)."""
     from ..demonstrations import as_task
+    from ..exceptions import RobotError
 
     if not setup.get("source"):
         return None
-    demos = as_task(setup["source"]).demonstrations
+    try:  # a task file moved or damaged since the run started must not cost the report
+        demos = as_task(setup["source"]).demonstrations
+    except (OSError, RobotError, ValueError):  # the duration is a label, not worth the report
+        return None
     first = (setup.get("trajectories") or [0])[0]
     return (len(demos.trajectories[first]) - 1) * float(demos.dt)
 
@@ -497,8 +506,7 @@ def state_planner_notes(planners) -> list[str]:
         "## What the paper has and does not have",
         "",
         "- The paper has the five metric rows (path length, samples, tree size, invalid "
-        "samples, smoothness) for cRRT and mRRT on step, kick and backstep: its values are in "
-        "brackets"
+        f"samples, smoothness) for cRRT and mRRT on {_paper_tasks()}: its values are in brackets"
         + (f" (here for {', '.join(paper)})." if paper else "; no planner of this run has any."),
         "- It has no row of successful trials, executions, physical end error, planning time "
         f"or \"{DURATION_ROW.lower()}\".",
@@ -577,7 +585,7 @@ def _report_text(results, cfg, table, rel, strips) -> str:
             f"- Planning steps (samples), pooled: {p} needs {smp:.1%} of {base}'s, a change of {smp - 1:+.1%}"
             + ("." if p_smp is None else f" (paper: {p_smp - 1:+.1%}), {_direction(smp, p_smp)}."),
             "",
-            "The paper's pooled values are over the tasks it has (step, kick, backstep)."
+            f"The paper's pooled values are over the tasks it has ({_paper_tasks()})."
             + paper_note,
             "",
         ]

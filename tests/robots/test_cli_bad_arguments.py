@@ -96,3 +96,16 @@ def test_a_bad_argument_is_one_line_exit_2_and_writes_nothing(tmp_path, argv, me
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
     loaded = [line for line in out.stdout.splitlines() if line.startswith("loaded:")]
     assert loaded == ["loaded:"], loaded  # none of torch, MuJoCo, Numba
+
+
+def test_an_export_onto_its_input_is_refused_before_the_input_is_read(tmp_path):
+    path = tmp_path / "path.csv"  # not even a path file: the check comes first
+    path.write_text("mine")
+    out = subprocess.run(
+        [sys.executable, "-c", DRIVER, "execute", str(path), "--export", str(path)],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+    )  # fmt: skip
+    err = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and len(err) == 1, out.stderr[-2000:]
+    assert "would overwrite the input" in err[0], err[0]
+    assert path.read_text() == "mine" and sorted(tmp_path.iterdir()) == [path]

@@ -36,14 +36,11 @@ def test_a_state_trial_record_is_its_replayed_motion(kick_setup, robot, evaluato
     rec = run_trial(kick_setup, "cRRT-state", 0, settings, robot=robot, evaluator=evaluator,
                     models=models, execution=ExecutionConfig())  # fmt: skip
     assert rec["planner"] == "cRRT-state" and rec["segment_time_s"] == pytest.approx(0.04)
-    if rec["success"]:
-        assert rec["replay_exact"] is True
-        assert rec["motion_duration_s"] == pytest.approx(0.04 * (rec["path_length"] - 1))
-        assert rec["executable"] == (rec["exec_reason"] == "ok")
-        assert rec["task_error_mm"] is not None
-    else:
-        assert rec["motion_duration_s"] is None and rec["replay_exact"] is None
-        assert rec["executable"] is False and rec["exec_reason"] == "no path"
+    assert rec["success"], rec.get("status")  # seed 0 finds the kick's goal within 60 iterations
+    assert rec["replay_exact"] is True
+    assert rec["motion_duration_s"] == pytest.approx(0.04 * (rec["path_length"] - 1))
+    assert rec["executable"] == (rec["exec_reason"] == "ok")
+    assert rec["task_error_mm"] is not None
     again = run_trial(kick_setup, "cRRT-state", 0, settings, robot=robot, evaluator=evaluator,
                       models=models, execution=ExecutionConfig())  # fmt: skip
     timings = ("planning_time_s", "evaluator_time_s", "execution_time_s")
@@ -71,3 +68,9 @@ def test_the_motion_duration_row_is_the_mean_over_found_paths():
     assert row == "| Motion duration [s] (mean; demonstrations: kick 0.52) | n/a | 0.44 |"
     plain = report_mod.table_markdown(recs, ("kick",), planners, setups)
     assert "Motion duration" not in plain  # the paper's layout has no such row
+
+
+def test_a_task_file_gone_since_the_run_started_costs_the_duration_label_only(tmp_path):
+    assert report_mod.demonstration_duration({"source": str(tmp_path / "gone.json")}) is None
+    (tmp_path / "bad.json").write_text("{")
+    assert report_mod.demonstration_duration({"source": str(tmp_path / "bad.json")}) is None

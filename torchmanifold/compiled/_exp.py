@@ -177,7 +177,7 @@ def _mismatches(xs, form):
 
 
 def check_arguments() -> np.ndarray:
-    """The fixed sample :func:`matches_libm` checks (N,): 2^14 arguments uniform over exp's
+    """The fixed sample :func:`matching_form` checks (N,): 2^14 arguments uniform over exp's
     finite range, 2^14 over [-64, 0] (the kernels' RBF arguments), 2^12 over [-1, 1], the
     boundaries of the main range and the special values."""
     rng = np.random.default_rng(20281)

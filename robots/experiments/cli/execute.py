@@ -106,7 +106,22 @@ def _read_path(path: Path):
     return q, None, defaults
 
 
+def _save(save_trajectory, traj, path: Path) -> tuple:
+    """``save_trajectory(traj, path)``, a failure to write (disk full, no permission) as one line."""
+    try:
+        return save_trajectory(traj, path)
+    except OSError as e:
+        raise UsageError(f"--export {str(path)!r}: cannot write the trajectory: {e}") from None
+
+
 def _execute(args) -> int:
+    if args.export is not None and {
+        args.export.resolve(),
+        args.export.with_suffix(".json").resolve(),
+    } & {Path(args.path).resolve()}:
+        raise UsageError(
+            f"--export {str(args.export)!r} would overwrite the input {str(args.path)!r}"
+        )
     import numpy as np
 
     from ...exceptions import InvalidConfigurationError
@@ -203,7 +218,7 @@ def _execute(args) -> int:
         print(f"  task-space error: {res.task_error_mm:.1f} mm (target {list(target)} m)")
     print(f"  max tilt {res.max_tilt_deg:.1f} deg, max gyro {res.max_gyro:.2f} rad/s")
     if args.export is not None:
-        c, j = save_trajectory(traj, args.export)
+        c, j = _save(save_trajectory, traj, args.export)
         print(f"-> {c} and {j}")
     if args.gif is not None or args.filmstrip is not None:
         from ...render import render_execution
@@ -238,8 +253,10 @@ def _execute_fixed(args, drv, task, q, traj, cfg, target, failed) -> int:
         raise UsageError(f"{str(args.path)!r}: robot {drv.name!r}'s driver cannot play an "
                          "exported trajectory")  # fmt: skip
     if q is None and render:
-        raise UsageError("--gif, --filmstrip: render the path the trajectory was exported "
-                         "from (an exported trajectory is played as it is, not rendered)")
+        raise UsageError(
+            "--gif, --filmstrip: render the path the trajectory was exported "
+            "from (an exported trajectory is played as it is, not rendered)"
+        )
     if args.export is not None and not hasattr(drv, "timed_trajectory"):
         raise UsageError(f"--export: robot {drv.name!r}'s driver times no servo trajectory")
     if args.export is not None and q is None:
@@ -268,7 +285,7 @@ def _execute_fixed(args, drv, task, q, traj, cfg, target, failed) -> int:
                                   target=aim)  # fmt: skip
             exported = None
             if args.export is not None:
-                exported = save_trajectory(drv.timed_trajectory(robot, q, cfg), args.export)
+                exported = _save(save_trajectory, drv.timed_trajectory(robot, q, cfg), args.export)
         except RobotError as e:
             raise UsageError(f"{str(args.path)!r}: {e}") from None
     finally:
