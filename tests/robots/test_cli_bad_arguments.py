@@ -98,14 +98,12 @@ def test_a_bad_argument_is_one_line_exit_2_and_writes_nothing(tmp_path, argv, me
     assert loaded == ["loaded:"], loaded  # none of torch, MuJoCo, Numba
 
 
-def test_an_export_onto_its_input_is_refused_before_the_input_is_read(tmp_path):
+def test_an_export_onto_its_input_is_refused_before_the_input_is_read(tmp_path, capsys):
+    from robots.experiments.cli import main
+
     path = tmp_path / "path.csv"  # not even a path file: the check comes first
     path.write_text("mine")
-    out = subprocess.run(
-        [sys.executable, "-c", DRIVER, "execute", str(path), "--export", str(path)],
-        capture_output=True, text=True, timeout=120, cwd=tmp_path,
-    )  # fmt: skip
-    err = out.stderr.strip().splitlines()
-    assert out.returncode == 2 and len(err) == 1, out.stderr[-2000:]
-    assert "would overwrite the input" in err[0], err[0]
+    assert main(["execute", str(path), "--export", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "would overwrite the input" in err[0], err
     assert path.read_text() == "mine" and sorted(tmp_path.iterdir()) == [path]
