@@ -136,17 +136,12 @@ def expansion_seconds(repeat: int) -> list[float]:
     return ts
 
 
-def end_to_end(seeds: range) -> None:
-    """Whole planning runs on the kick task: overhead per iteration and wall time per planner."""
+def kick_planning():
+    """The kick task's planning set-up as Table 1 builds it: (its evaluator (one thread), its
+    LSML model, its PlanningProblem (the demonstrations' box padded by ExperimentConfig's
+    bound_margin and bound_floor, the step dx of the model's neighbours), dx)."""
     import robots
-    from planners import (
-        RRT,
-        ManifoldRRT,
-        ManifoldRRTConfig,
-        PlanningProblem,
-        RRTConfig,
-        neighbour_step_size,
-    )
+    from planners import PlanningProblem, neighbour_step_size
     from robots.demonstrations import load as load_demos
 
     robot = robots.load()
@@ -161,6 +156,14 @@ def end_to_end(seeds: range) -> None:
     box = np.maximum(lo - pad, robot.planning_lower), np.minimum(hi + pad, robot.planning_upper)
     t = lambda v: torch.as_tensor(v, dtype=torch.float64)  # noqa: E731
     problem = PlanningProblem(t(demos.start), t(demos.goal), t(box[0]), t(box[1]), dx)
+    return ev, model, problem, dx
+
+
+def end_to_end(seeds: range) -> None:
+    """Whole planning runs on the kick task: overhead per iteration and wall time per planner."""
+    from planners import RRT, ManifoldRRT, ManifoldRRTConfig, RRTConfig
+
+    ev, model, problem, dx = kick_planning()
     stats = {"cRRT": [], "mRRT": []}
     for seed in seeds:
         for name in stats:

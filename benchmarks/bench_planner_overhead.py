@@ -172,27 +172,16 @@ class SplitTimer:
 
 def mrrt_on_kick(seeds: int, split: bool = False) -> None:
     try:
-        import robots
-        from robots.demonstrations import load as load_demos
+        import robots  # noqa: F401
     except ImportError as e:
         print(f"mRRT on kick: skipped (robots not importable: {e})")
         return
-    import torchmanifold
-    from planners import ManifoldRRT, ManifoldRRTConfig, ManifoldRRTConnect, neighbour_step_size
+    from bench_mrrt import kick_planning  # the same kick set-up as the other kick benchmark
+
+    from planners import ManifoldRRT, ManifoldRRTConfig, ManifoldRRTConnect
     from planners.space import lsml_space
 
-    robot = robots.load()
-    ev = robots.RolloutEvaluator(robot, robots.RolloutConfig(nthread=1))
-    demos = load_demos("kick")
-    trajs = [torch.tensor(t) for t in demos.trajectories]
-    model, _ = torchmanifold.fit_lsml(trajs)
-    dx = neighbour_step_size(model, trajs)
-    allq = np.concatenate(demos.trajectories)
-    lo, hi = allq.min(0), allq.max(0)
-    pad = np.maximum(0.5 * (hi - lo), 0.1)
-    box = np.maximum(lo - pad, robot.planning_lower), np.minimum(hi + pad, robot.planning_upper)
-    t = lambda v: torch.as_tensor(v, dtype=torch.float64)  # noqa: E731
-    problem = PlanningProblem(t(demos.start), t(demos.goal), t(box[0]), t(box[1]), dx)
+    ev, model, problem, dx = kick_planning()
     stats = {"mRRT": [], "mRRT-Connect": []}
     timer = None
     warm = ManifoldRRTConfig(step_size=dx, max_iterations=20, seed=0, manifold_tolerance=0.05)

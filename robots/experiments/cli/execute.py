@@ -106,8 +106,11 @@ def _read_path(path: Path):
     return q, None, defaults
 
 
-def _save(save_trajectory, traj, path: Path) -> tuple:
-    """``save_trajectory(traj, path)``, a failure to write (disk full, no permission) as one line."""
+def _save(traj, path: Path) -> tuple:
+    """:func:`robots.sim.save_trajectory`, a failure to write (disk full, no permission) as one
+    line."""
+    from ...sim import save_trajectory
+
     try:
         return save_trajectory(traj, path)
     except OSError as e:
@@ -125,7 +128,7 @@ def _execute(args) -> int:
     import numpy as np
 
     from ...exceptions import InvalidConfigurationError
-    from ...sim import ExecutionConfig, execute, execute_trajectory, save_trajectory, time_path
+    from ...sim import ExecutionConfig, execute, execute_trajectory, time_path
     from ...sim.execution import fastest_target_step
 
     q, traj, defaults = _read_path(args.path)
@@ -218,7 +221,7 @@ def _execute(args) -> int:
         print(f"  task-space error: {res.task_error_mm:.1f} mm (target {list(target)} m)")
     print(f"  max tilt {res.max_tilt_deg:.1f} deg, max gyro {res.max_gyro:.2f} rad/s")
     if args.export is not None:
-        c, j = _save(save_trajectory, traj, args.export)
+        c, j = _save(traj, args.export)
         print(f"-> {c} and {j}")
     if args.gif is not None or args.filmstrip is not None:
         from ...render import render_execution
@@ -238,7 +241,6 @@ def _execute_fixed(args, drv, task, q, traj, cfg, target, failed) -> int:
     import numpy as np
 
     from ...exceptions import RobotError
-    from ...sim import save_trajectory
 
     floating = {"--stance": args.stance, "--end-support": args.end_support}
     given = [k for k, v in floating.items() if v is not None]
@@ -285,7 +287,7 @@ def _execute_fixed(args, drv, task, q, traj, cfg, target, failed) -> int:
                                   target=aim)  # fmt: skip
             exported = None
             if args.export is not None:
-                exported = _save(save_trajectory, drv.timed_trajectory(robot, q, cfg), args.export)
+                exported = _save(drv.timed_trajectory(robot, q, cfg), args.export)
         except RobotError as e:
             raise UsageError(f"{str(args.path)!r}: {e}") from None
     finally:
