@@ -114,6 +114,10 @@ class TreePlanner:
         self._span = (problem.upper - problem.lower).numpy()
         self._upper = problem.upper.numpy()
         self._dim = problem.dim
+        from .step_kernels import box_point  # Numba, imported where a planner runs
+
+        self._box_point = box_point
+        box_point(self._lower, np.zeros(self._dim), self._span)  # compile or load it now
         self.space = self._make_space() if space is None else space
         self.clear()
 
@@ -127,7 +131,7 @@ class TreePlanner:
 
     def _random_point(self) -> np.ndarray:
         """A uniform point (D,) in the problem's box."""
-        return self._lower + self.stream.uniform(self._dim) * self._span
+        return self._box_point(self._lower, self.stream.uniform(self._dim), self._span)
 
     def _tiny(self) -> float:
         """A step shorter than this (largest coordinate change) is no step."""
@@ -404,7 +408,7 @@ class _Connection:
         q, g = self.q_from, self.goal_q
         if float(np.abs(g - q).max()) <= self.tiny:  # the vertex is the goal
             ev = self._evaluate(q, q) if arrived_by is None else arrived_by
-            if not bool(ev.valid[0]):
+            if not ev.flags[0]:
                 self.reason, self.judged_invalid = ev.reasons[0], True
                 return False
             self.reason = goal.check_arrival(ev.result)
@@ -425,7 +429,7 @@ class _Connection:
                 self.reason = "outside bounds"
                 return False
             ev = self._evaluate(q, q_new)
-            if not bool(ev.valid[0]):
+            if not ev.flags[0]:
                 self.reason, self.judged_invalid = ev.reasons[0], True
                 return False
             self.vertices.append(q_new)

@@ -186,7 +186,7 @@ class BidirectionalPlanner:
             self.evaluator, torch.from_numpy(q[None].copy()), torch.from_numpy(q[None].copy())
         )
         counts.eval_time += ev.seconds
-        why = ev.reasons[0] if not bool(ev.valid[0]) else self.problem.goal.check_arrival(ev.result)
+        why = ev.reasons[0] if not ev.flags[0] else self.problem.goal.check_arrival(ev.result)
         if why != "ok":
             counts.invalid(f"goal arrival: {why}")
             return None

@@ -36,12 +36,12 @@ class Evaluator(Protocol):
         ...
 
 
-@dataclass
 class GuardedEvaluation:
     """An evaluation result together with the time spent in the evaluator [s].
 
     Attributes:
-        valid: (B,) bool.
+        flags: B Python bools, the verdicts (what the planners' loops read: indexing a tensor
+            costs more than the rest of a guarded call).
         reasons: B strings, "ok" or why not.
         seconds: time spent in the evaluator [s].
         result: the evaluator's own result object (what else it reports, e.g. a rollout's
@@ -49,10 +49,20 @@ class GuardedEvaluation:
             evaluator failed.
     """
 
-    valid: torch.Tensor
-    reasons: list[str]
-    seconds: float
-    result: object | None = None
+    __slots__ = ("flags", "reasons", "seconds", "result", "_valid")
+
+    def __init__(
+        self, flags: list[bool], reasons: list[str], seconds: float, result: object | None = None
+    ) -> None:
+        self.flags, self.reasons, self.seconds, self.result = flags, reasons, seconds, result
+        self._valid: torch.Tensor | None = None
+
+    @property
+    def valid(self) -> torch.Tensor:
+        """(B,) bool tensor of :attr:`flags` (made on first use; a copy of the evaluator's)."""
+        if self._valid is None:
+            self._valid = torch.tensor(self.flags, dtype=torch.bool).reshape(len(self.flags))
+        return self._valid
 
 
 def evaluate_guarded(
@@ -66,8 +76,10 @@ def evaluate_guarded(
     length are replaced by "ok"/"invalid"; each reason is reported as ``str``.
 
     The planners pass the evaluator fresh copies, so an evaluator that writes into its inputs
-    cannot change the tree. The guard cannot interrupt an evaluation that never returns: bound
-    it with :class:`TimeoutEvaluator`, and the whole solve with ``max_time_s``.
+    cannot change the tree; the verdicts are read out as Python bools at once, so an evaluator
+    that later writes into its ``valid`` cannot change them. The guard cannot interrupt an
+    evaluation that never returns: bound it with :class:`TimeoutEvaluator`, and the whole
+    solve with ``max_time_s``.
 
     Args:
         evaluator: the evaluator.
@@ -78,7 +90,7 @@ def evaluate_guarded(
     t0 = time.perf_counter()
 
     def invalid(reason: str, dt: float) -> GuardedEvaluation:
-        return GuardedEvaluation(torch.zeros(b, dtype=torch.bool), [reason] * b, dt)
+        return GuardedEvaluation([False] * b, [reason] * b, dt)
 
     try:
         res = evaluator.evaluate(q_from, q_to)
@@ -89,14 +101,18 @@ def evaluate_guarded(
         raw = getattr(res, "valid", None)
     except Exception as e:  # noqa: BLE001  (a valid property that raises)
         return invalid(f"evaluator's valid raised {type(e).__name__}: {e}", dt)
-    if type(raw) is torch.Tensor and raw.dtype == torch.bool and raw.shape == (b,):
-        # the common case, a bool tensor of the right shape: no NaN to look for (and no
-        # autograd history: a bool tensor never requires grad)
-        valid = raw.clone() if raw.is_cpu else raw.cpu()
-        reasons = _reasons(res, b)
-        if reasons is None:
-            reasons = ["ok" if v else "invalid" for v in valid.tolist()]
-        return GuardedEvaluation(valid, reasons, dt, res)
+    kind = type(raw)
+    if (kind is torch.Tensor and raw.dtype == torch.bool) or (
+        kind is np.ndarray and raw.dtype == np.bool_
+    ):
+        # the common cases, bool verdicts: no NaN to look for (and no autograd history: a
+        # bool tensor never requires grad)
+        if raw.shape == (b,):
+            flags = raw.tolist()
+            reasons = _reasons(res, b)
+            if reasons is None:
+                reasons = ["ok" if v else "invalid" for v in flags]
+            return GuardedEvaluation(flags, reasons, dt, res)
     try:
         arr = np.asarray(raw.detach().cpu() if isinstance(raw, torch.Tensor) else raw, dtype=float)
     except (TypeError, ValueError):
@@ -107,14 +123,14 @@ def evaluate_guarded(
         shape = None if arr is None else arr.shape
         return invalid(f"evaluator returned valid of shape {shape}, expected ({b},)", dt)
     nan = np.isnan(arr)
-    valid = torch.as_tensor((arr != 0) & ~nan)
+    flags = ((arr != 0) & ~nan).tolist()
     reasons = _reasons(res, b)
     if reasons is None:
-        reasons = ["ok" if v else "invalid" for v in valid.tolist()]
+        reasons = ["ok" if v else "invalid" for v in flags]
     reasons = [
         "evaluator returned NaN" if n else r for r, n in zip(reasons, nan.tolist(), strict=True)
     ]
-    return GuardedEvaluation(valid, reasons, dt, res)
+    return GuardedEvaluation(flags, reasons, dt, res)
 
 
 def _reasons(res, b: int) -> list[str] | None:

@@ -54,7 +54,7 @@ class Counters:
         self.reasons[reason] += 1
 
 
-@dataclass
+@dataclass(slots=True)
 class Step:
     """The outcome of :meth:`Extender.extend`.
 
@@ -114,9 +114,8 @@ class Extender:
         self.dx, self.tiny = dx, float(tiny)
         self.counters = counters
         self.land_on_target = land_on_target
-        self._classify = step_kernels.classify
         self._degenerate, self._outside = step_kernels.DEGENERATE, step_kernels.OUTSIDE
-        self._classify(self.lower, self.upper, self.lower, self.upper, self.tiny)  # compile now
+        step_kernels.classify(self.lower, self.upper, self.lower, self.upper, self.tiny)  # compile
 
     def extend(self, tree: Tree, target: np.ndarray) -> Step:
         """One step of ``tree`` toward ``target`` (D,)."""
@@ -124,12 +123,9 @@ class Extender:
         nodes = tree.vertices
         near = tree.nearest(target)
         reached = near.distance <= dx
-        q_near = nodes[near.index]
-        if reached and self.land_on_target:
-            q_new = target.copy()
-        else:
-            q_new = self.space.steer(near, nodes, target, dx)
-        verdict = self._classify(q_new, q_near, self.lower, self.upper, self.tiny)
+        q_new, verdict = self.space.steer_and_check(
+            near, nodes, target, dx, self.land_on_target, self.lower, self.upper, self.tiny
+        )
         if verdict == self._degenerate:
             c.n_degenerate += 1
             return Step(Extension.TRAPPED, -1, near.distance)
@@ -137,14 +133,15 @@ class Extender:
         if verdict == self._outside:
             c.invalid("outside bounds")
             return Step(Extension.TRAPPED, -1, near.distance)
+        q_near = nodes[near.index]
         a, b = (q_new, q_near) if tree.toward_root else (q_near, q_new)
-        ev = evaluate_guarded(  # copies: the evaluator cannot write into the tree
+        ev = evaluate_guarded(  # (1, D) copies: the evaluator cannot write into the tree
             self.evaluator,
-            torch.from_numpy(a.reshape(1, -1).copy()),
-            torch.from_numpy(b.reshape(1, -1).copy()),
+            torch.from_numpy(np.array(a, ndmin=2)),
+            torch.from_numpy(np.array(b, ndmin=2)),
         )
         c.eval_time += ev.seconds
-        if not ev.valid.tolist()[0]:  # a Python bool (indexing the tensor costs more)
+        if not ev.flags[0]:
             c.invalid(ev.reasons[0])
             return Step(Extension.TRAPPED, -1, near.distance, ev)
         if tree.toward_root and near.index == 0:  # this edge arrives at the goal

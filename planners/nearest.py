@@ -74,7 +74,8 @@ class VectorScanIndex(NearestIndex):
 
         self.space = space
         self._nearest = Nearest
-        self._scan = scan.candidates
+        self._scan = scan.nearest_one
+        self._form = space.norm_form  # torch's norm inline, where it matched torch's
         self._block = scan.BLOCK
         self._w = np.ascontiguousarray(space.weights, dtype=np.float64)
         self._norm = int(space.norm)
@@ -93,8 +94,8 @@ class VectorScanIndex(NearestIndex):
         self._n = 0
         self._diff = np.empty(dim)
         self._diff_t = torch.from_numpy(self._diff)  # shares memory: the settle's input
-        self._dist = np.empty(())
-        self._dist_t = torch.from_numpy(self._dist)  # and its output
+        self._dist = np.empty(1)
+        self._dist_t = torch.from_numpy(self._dist[0:1].reshape(()))  # and its output
 
     def _make_room(self, n: int) -> None:
         """Start afresh for a shorter vertex set; grow the buffers to hold n rows."""
@@ -123,12 +124,13 @@ class VectorScanIndex(NearestIndex):
             self._make_room(n)
         m = self._scan(
             self._cols, self._colmax, self._n, nodes, query, w, self._norm, self.SETTLE_RTOL,
-            self._acc, self._out, self._diff, self._bmin, self._blk,
+            self._acc, self._out, self._diff, self._bmin, self._blk, self._form, self._dist,
         )  # fmt: skip
         self._n = n  # the kernel copied the rows appended since the last call
         if m == 1:  # the usual case: one vertex, its weighted difference already computed
-            self.space.reduce(self._diff_t, out=self._dist_t)
-            return self._nearest(int(self._out[0]), float(self._dist))
+            if self._form < 0:  # else the kernel computed torch's norm of it
+                self.space.reduce(self._diff_t, out=self._dist_t)
+            return self._nearest(int(self._out[0]), float(self._dist[0]))
         near = np.arange(n) if m < 0 else self._out[:m].copy()
         return self.space.settle(query, nodes, near)
 
@@ -148,7 +150,18 @@ class KDTree:
         self._kd = kdtree
         self._norm = norm
         self._w = np.ones(1) if weights is None else np.asarray(weights, dtype=np.float64)
+        self._warm(len(self._w))
         self._reset(1)
+
+    def _warm(self, dim: int) -> None:
+        """Compile (or load) the build and query kernels now: a tree is made when a planner's
+        solve begins, and it would otherwise load them when it first reaches a full chunk,
+        inside the timed search."""
+        self._reset(dim)
+        self.sync(np.zeros((self._kd.CHUNK, dim)))
+        q = np.zeros(dim)
+        self.knn(q, 2)
+        self.within(q, 0.0)
 
     def _reset(self, dim: int) -> None:
         self._pts = np.empty((256, dim))

@@ -52,6 +52,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .torch_norm import NONE, norm2
+
 SLACK = 1e-140
 """Absolute slack of the float64 screen's bound [distance units]: squared (1e-280) still far
 above subnormal rounding (about 5e-324 per operation), where relative bounds fail."""
@@ -236,3 +238,15 @@ def candidates(cols, colmax, n_copied, nodes, q, w, norm, rtol, acc, out, diff, 
                     out[m] = a0 + i
                     m += 1
     return _settle64(nodes, q, w, norm, rtol, acc, out, m, diff)
+
+
+@njit(**_JIT)
+def nearest_one(cols, colmax, n_copied, nodes, q, w, norm, rtol, acc, out, diff, bmin, blk, form,
+                dist):  # fmt: skip
+    """:func:`candidates`, and where it found one row and ``form`` is a form of
+    :mod:`planners.torch_norm` (norm 2 only), that row's distance into dist[0]: torch's norm of
+    diff, computed inline. Returns m as :func:`candidates` does."""
+    m = candidates(cols, colmax, n_copied, nodes, q, w, norm, rtol, acc, out, diff, bmin, blk)
+    if m == 1 and norm == 2 and form != NONE:
+        dist[0] = norm2(diff, form)
+    return m

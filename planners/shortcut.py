@@ -105,7 +105,7 @@ def shortcut_path(planner, path: np.ndarray, attempts: int) -> tuple[np.ndarray,
                 torch.from_numpy(q_new[None].copy()),
             )
             n_eval += 1
-            if not bool(ev.valid[0]) or (
+            if not ev.flags[0] or (
                 j == n - 1 and k == len(walk) - 1 and goal.check_arrival(ev.result) != "ok"
             ):
                 ok = False

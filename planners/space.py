@@ -74,6 +74,25 @@ class Space(ABC):
         """The point to grow toward from a random point; None discards the iteration."""
         return q_rand
 
+    def steer_and_check(self, near, nodes, query, dx, land, lower, upper, tiny):
+        """One step and the checks it must pass before its evaluation: (q_new (D,), verdict),
+        the verdict :func:`planners.step_kernels.classify`'s (OK, DEGENERATE or OUTSIDE).
+
+        Args:
+            near: the nearest vertex (of ``nodes`` (N, D)) to ``query`` (D,).
+            dx: step size; land: a query within dx is taken as the step itself (else
+                :meth:`steer` decides).
+            lower, upper: (D,) bounds; tiny: a step with no coordinate change above this is of
+                zero length.
+        """
+        from .step_kernels import classify
+
+        if land and near.distance <= dx:
+            q_new = query.copy()
+        else:
+            q_new = self.steer(near, nodes, query, dx)
+        return q_new, classify(q_new, nodes[near.index], lower, upper, tiny)
+
     def index(self, kind: str = "auto") -> NearestIndex:
         """A nearest-vertex index of one growing vertex set (:mod:`planners.nearest`):
         "linear" (the reference, :meth:`nearest` itself), "kdtree" (an incremental KD-tree
@@ -103,15 +122,28 @@ class VectorSpace(Space):
     def __init__(self, weights: np.ndarray, norm: int = 1) -> None:
         if norm not in (1, 2):
             raise InvalidConfigError(f"norm must be 1 or 2; got {norm!r}")
-        from .step_kernels import toward, weighted_distance  # Numba, imported where a space is made
+        from .step_kernels import (  # Numba, imported where a space is made
+            steer_and_check,
+            toward,
+            weighted_distance,
+        )
+        from .torch_norm import NONE, matching_form
 
         self.weights = np.ascontiguousarray(weights, dtype=np.float64)
         self._pair_distance, self._toward = weighted_distance, toward
+        self._steer_and_check = steer_and_check
         w = self.weights  # compile or load the kernels here, not inside a planner's timed solve
         weighted_distance(w, w, w, norm), toward(w, w, 0.5)
+        steer_and_check(w[None], 0, w, 1.0, 0.5, w, w, 0.0)
         self._w = torch.from_numpy(self.weights)
         self._w2 = self.weights * self.weights
         self.norm = norm
+        self.norm_form = NONE
+        """The form of :mod:`planners.torch_norm` that computes this space's ``norm=2``
+        reduction as torch does (checked against torch here), or NONE (norm 1, or none matched):
+        compiled searches then compute the distance of their vertex inline."""
+        if norm == 2:
+            self.norm_form = matching_form(len(self.weights))
         self._buf: np.ndarray | None = None  # the buffer whose rows' squared norms are cached
         self._sq = np.empty(256)
         self._n = 0  # rows of _buf whose squared norms are in _sq
@@ -202,6 +234,11 @@ class VectorSpace(Space):
         if near.distance <= dx:
             return query.copy()
         return self._toward(nodes[near.index], query, dx / near.distance)
+
+    def steer_and_check(self, near, nodes, query, dx, land, lower, upper, tiny):
+        # one compiled call: a step within dx lands on the query whether or not land asks it
+        return self._steer_and_check(nodes, near.index, query, near.distance, dx, lower, upper,
+                                     tiny)  # fmt: skip
 
 
 class ManifoldSpace(Space):

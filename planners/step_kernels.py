@@ -61,3 +61,25 @@ def toward(a, b, s):
     for j in range(a.shape[0]):
         out[j] = a[j] + s * (b[j] - a[j])
     return out
+
+
+@njit(**_JIT)
+def steer_and_check(nodes, i, target, distance, dx, lower, upper, tiny):
+    """The straight step of :meth:`VectorSpace.steer` from nodes[i] (nodes (N, D)) toward
+    target (D,) at ``distance`` (the target itself within dx, else :func:`toward` by
+    ``dx / distance``), and its :func:`classify` verdict: (q_new (D,), verdict)."""
+    a = nodes[i]
+    if distance <= dx:
+        q_new = target.copy()
+    else:
+        q_new = toward(a, target, dx / distance)
+    return q_new, classify(q_new, a, lower, upper, tiny)
+
+
+@njit(**_JIT)
+def box_point(lower, u, span):
+    """``lower + u * span`` for (D,) arrays, written into u and returned: elementwise the same
+    two correctly rounded IEEE operations as NumPy's expression."""
+    for j in range(u.shape[0]):
+        u[j] = lower[j] + u[j] * span[j]
+    return u
