@@ -113,14 +113,15 @@ def grow(name: str, model, index: str, max_size: int, dx: float):
     return t, np.asarray(stamps.samples), np.asarray(stamps.size[:-1]), per_eval
 
 
-def at_size(t, samples, size, n, per_eval):
-    """Median seconds per iteration, less the evaluator's share, while the tree(s) held
-    n +- 5 % vertices."""
+def at_size(t, samples, size, n, per_eval, mean=False):
+    """Median (or, with ``mean``, mean) seconds per iteration, less the evaluator's share,
+    while the tree(s) held n +- 5 % vertices."""
     sel = np.flatnonzero((size >= 0.95 * n) & (size <= 1.05 * n))
     if len(sel) == 0:
         return float("nan")
     evals = (samples[sel[-1] + 1] - samples[sel[0]]) / len(sel)  # per iteration in the window
-    return statistics.median(t[sel]) - evals * per_eval
+    typical = float(np.mean(t[sel])) if mean else statistics.median(t[sel])
+    return typical - evals * per_eval
 
 
 def main() -> None:
@@ -130,7 +131,7 @@ def main() -> None:
         "--planners", nargs="+", default=["cRRT", "mRRT", "cRRT-Connect", "mRRT-Connect"]
     )
     ap.add_argument("--indices", nargs="+", default=["auto", "kdtree", "linear"])
-    ap.add_argument("--reps", type=int, default=3, help="runs per row (the median is printed)")
+    ap.add_argument("--reps", type=int, default=5, help="runs per row (the median is printed)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     model = torchmanifold.load(MODEL)
@@ -144,15 +145,30 @@ def main() -> None:
     print(f"(median over {args.reps} runs, the runs of all rows interleaved)")
     print("planner       index   " + "".join(f"{s:>9d}" for s in sizes) + "  last/1k", flush=True)
     rows = {(name, index): [] for name in args.planners for index in args.indices}
+    means = {key: [] for key in rows}
     for _ in range(args.reps):  # one run of every row per round: load drifts hit all rows
         for name, index in rows:
             t, samples, size, per_eval = grow(name, model, index, int(sizes[-1] * 1.06) + 10, dx)
             rows[name, index].append([at_size(t, samples, size, s, per_eval) for s in sizes])
+            means[name, index].append(
+                [at_size(t, samples, size, s, per_eval, mean=True) for s in sizes]
+            )
+    spread = []
     for (name, index), runs in rows.items():
         row = np.median(np.asarray(runs), axis=0)
         ratio = row[-1] / row[1] if len(row) > 1 and row[1] > 0 else float("nan")
         cells = "".join(f"{1e3 * v:9.3f}" for v in row)
         print(f"{name:13s} {index:7s} {cells}   {ratio:6.2f}", flush=True)
+        if len(sizes) > 1:
+            per_run = [r[-1] / r[1] for r in runs]
+            mean_run = [r[-1] / r[1] for r in means[name, index]]
+            spread.append(
+                f"{name} {index}: last/1k per run median {statistics.median(per_run):.2f} "
+                f"({min(per_run):.2f}-{max(per_run):.2f}); of the windows' means (every "
+                f"iteration, re-indexing included) {statistics.median(mean_run):.2f} "
+                f"({min(mean_run):.2f}-{max(mean_run):.2f})"
+            )
+    print("\n".join(spread))
     print("target: 20k/1k <= 1.5 for cRRT and mRRT with the default index (auto)")
 
 

@@ -67,21 +67,29 @@ class VectorScanIndex(NearestIndex):
     """
 
     SETTLE_RTOL = 1e-9
+    GROUP_FROM = 2048
+    """From this many vertices on, the screen visits spatial groups of them nearest box first
+    (:mod:`planners.group_scan`), with the same answers; the groups are cut afresh whenever
+    the rows appended since outnumber a sixteenth of the grouped ones."""
 
     def __init__(self, space: VectorSpace) -> None:
-        from . import scan  # Numba, imported where an index is made
+        from . import group_scan, scan  # Numba, imported where an index is made
         from .space import Nearest
 
         self.space = space
         self._nearest = Nearest
         self._scan = scan.nearest_one
+        self._scan_grouped = group_scan.nearest_one_grouped
+        self._build = group_scan.build
         self._form = space.norm_form  # torch's norm inline, where it matched torch's
         self._block = scan.BLOCK
         self._w = np.ascontiguousarray(space.weights, dtype=np.float64)
         self._norm = int(space.norm)
         dim = len(self._w)
         self._reset(dim, 256)
-        self.nearest(np.zeros(dim), np.zeros((1, dim)))  # compile or load the kernel, untimed
+        self.nearest(np.zeros(dim), np.zeros((1, dim)))  # compile or load the kernels, untimed
+        self._regroup(np.zeros((1, dim)))
+        self.nearest(np.zeros(dim), np.zeros((1, dim)))
         self._reset(dim, 256)
 
     def _reset(self, dim: int, cap: int) -> None:
@@ -96,6 +104,21 @@ class VectorScanIndex(NearestIndex):
         self._diff_t = torch.from_numpy(self._diff)  # shares memory: the settle's input
         self._dist = np.empty(1)
         self._dist_t = torch.from_numpy(self._dist[0:1].reshape(()))  # and its output
+        self._n_grouped = self._n_groups = 0
+
+    def _regroup(self, nodes: np.ndarray) -> None:
+        """Cut every row of ``nodes`` (N, D) into groups (:func:`planners.group_scan.build`)."""
+        n, dim = nodes.shape
+        cap = n // self._block + 2
+        self._perm = np.empty(n, dtype=np.int64)
+        self._starts = np.empty(cap, dtype=np.int64)
+        self._gmin, self._gmax = np.empty((dim, cap)), np.empty((dim, cap))
+        self._gcols = np.empty((cap, dim, self._block), dtype=np.float32)
+        self._glb, self._gscreen = np.empty(cap), np.empty(cap, dtype=np.float32)
+        self._n_groups = self._build(
+            nodes, n, self._perm, self._starts, self._gmin, self._gmax, self._gcols
+        )
+        self._n_grouped = n
 
     def _make_room(self, n: int) -> None:
         """Start afresh for a shorter vertex set; grow the buffers to hold n rows."""
@@ -122,10 +145,20 @@ class VectorScanIndex(NearestIndex):
             return self.space.nearest(query, nodes)
         if n > self._cols.shape[1] or n < self._n:
             self._make_room(n)
-        m = self._scan(
-            self._cols, self._colmax, self._n, nodes, query, w, self._norm, self.SETTLE_RTOL,
-            self._acc, self._out, self._diff, self._bmin, self._blk, self._form, self._dist,
-        )  # fmt: skip
+        if n >= self.GROUP_FROM and 16 * (n - self._n_grouped) > self._n_grouped:
+            self._regroup(nodes)
+        if self._n_groups:
+            m = self._scan_grouped(
+                self._cols, self._colmax, self._n, nodes, query, w, self._norm,
+                self.SETTLE_RTOL, self._acc, self._out, self._diff, self._bmin, self._blk,
+                self._gcols, self._perm, self._starts, self._n_groups, self._n_grouped,
+                self._gmin, self._gmax, self._glb, self._gscreen, self._form, self._dist,
+            )  # fmt: skip
+        else:
+            m = self._scan(
+                self._cols, self._colmax, self._n, nodes, query, w, self._norm, self.SETTLE_RTOL,
+                self._acc, self._out, self._diff, self._bmin, self._blk, self._form, self._dist,
+            )  # fmt: skip
         self._n = n  # the kernel copied the rows appended since the last call
         if m == 1:  # the usual case: one vertex, its weighted difference already computed
             if self._form < 0:  # else the kernel computed torch's norm of it
