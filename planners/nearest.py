@@ -8,7 +8,10 @@ vertex set; a shorter set than the last one starts it afresh.
 
 :class:`VectorScanIndex` (cRRT's default) screens every vertex in one compiled pass
 (:mod:`planners.scan`) over its own float32 transposed copy of the vertices and settles the few
-that may be least by the same torch reduction as :meth:`VectorSpace.nearest`.
+that may be least by the same torch reduction as :meth:`VectorSpace.nearest` (for ``norm=2``
+computed inline, :mod:`planners.torch_norm`). From ``GROUP_FROM`` vertices on it screens spatial
+groups of them nearest box first and skips the groups that cannot hold a candidate
+(:mod:`planners.group_scan`): the same candidates, a fraction of the work.
 
 The sublinear indices keep an incremental KD-tree (:mod:`planners.kdtree`) on the ambient
 coordinates and use it as a candidate filter in front of the space's exact answer:
@@ -63,7 +66,8 @@ class VectorScanIndex(NearestIndex):
     first of the least winning, as in the linear search. A NaN or an overflowing screen settles
     every vertex, as the linear search does. The index keeps a float32 transposed copy of the
     vertices, to which each call appends the rows appended since the last (a shorter set starts
-    afresh).
+    afresh). On trees of ``GROUP_FROM`` vertices or more, the screen runs over spatial groups of
+    the vertices (:mod:`planners.group_scan`) with the same candidates.
     """
 
     SETTLE_RTOL = 1e-9
