@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from ._exp import exp_into
+from ._relax import _relax_into, relax_workspace
 
 _TINY = float(np.finfo(np.float64).tiny)
 ROW_BLOCK = 8
@@ -281,9 +282,52 @@ def _polyline(path):
 @njit(**_JIT)
 def snake_workspace(t_pts, dim, d, k, f, m):
     """Scratch arrays of one snake: the projection's, then p (D,), g (T, D), the distances
-    (M,) to the M anchors and each point's last projection basis (T, D, d)."""
+    (M,) to the M anchors and each point's last projection basis (T, D, d), then the batched
+    relaxation's (:func:`._relax.relax_workspace`)."""
     scratch = (np.empty(dim), np.empty((t_pts, dim)), np.empty(m), np.empty((t_pts, dim, d)))
-    return project_workspace(dim, d, k, f), scratch
+    return project_workspace(dim, d, k, f), scratch, relax_workspace(t_pts, dim, d, k, f)
+
+
+@njit(**_JIT)
+def _relax_points_into(
+    path, last, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, scfg, g, pws
+):
+    """The relaxation of :func:`._relax._relax_into`, one interior point after another: the
+    reference the batched one equals bit for bit (the tests compare them). path (T, D) is
+    relaxed in place; last (T, D, d) as there; g (T, D) and pws are scratch.
+
+    Returns:
+        length, iterations.
+    """
+    ws, (_, coef, step) = pws
+    t_pts, dim = path.shape
+    step_size, cap, rtol = scfg[0], scfg[1], scfg[2]
+    n_iter = int(scfg[3])
+    length = _polyline(path)
+    iters = 0
+    for _ in range(n_iter):
+        for t in range(1, t_pts - 1):
+            for j in range(dim):
+                g[t, j] = 2.0 * path[t, j] - path[t - 1, j] - path[t + 1, j]
+        for t in range(1, t_pts - 1):
+            if iters == 0:  # path[t] is still the projected point
+                q = last[t]
+            else:
+                q = _basis_into(
+                    path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws
+                )
+            _coordinates(q, g[t], coef)
+            _lift(q, coef, step_size, step)
+            fac = cap / max(_norm(step), cap)
+            for j in range(dim):
+                path[t, j] = path[t, j] - step[j] * fac
+        new = _polyline(path)
+        change = abs(length - new) / max(new, _TINY)
+        length = new
+        iters += 1
+        if change < rtol:
+            break
+    return length, iters
 
 
 @njit(**_JIT)
@@ -307,16 +351,19 @@ def _snake_into(
     scfg,
     path,
     sws,
+    pointwise=False,
 ):
     """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,),
     written to path (T, D); scfg = (step_size, cap, rtol, n_iter); sws from
-    :func:`snake_workspace`.
+    :func:`snake_workspace`. The relaxation runs batched (:func:`._relax._relax_into`), or
+    with ``pointwise`` one point after another (:func:`_relax_points_into`), bit for bit the
+    same.
 
     Returns:
         length, iterations.
     """
-    pws, (p, g, dist, last) = sws
-    ws, (_, coef, step) = pws
+    pws, (p, g, dist, last), rws = sws
+    ws = pws[0]
     t_pts = s.shape[0]
     dim = a.shape[0]
     for t in range(t_pts):
@@ -352,33 +399,10 @@ def _snake_into(
             pws,
         )
         last[t] = ws[4]  # the basis at the projected point: the first relaxation's, reused
-    step_size, cap, rtol = scfg[0], scfg[1], scfg[2]
-    n_iter = int(scfg[3])
-    length = _polyline(path)
-    iters = 0
-    for _ in range(n_iter):
-        for t in range(1, t_pts - 1):
-            for j in range(dim):
-                g[t, j] = 2.0 * path[t, j] - path[t - 1, j] - path[t + 1, j]
-        for t in range(1, t_pts - 1):
-            if iters == 0:  # path[t] is still the projected point
-                q = last[t]
-            else:
-                q = _basis_into(
-                    path[t], w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, ws
-                )
-            _coordinates(q, g[t], coef)
-            _lift(q, coef, step_size, step)
-            fac = cap / max(_norm(step), cap)
-            for j in range(dim):
-                path[t, j] = path[t, j] - step[j] * fac
-        new = _polyline(path)
-        change = abs(length - new) / max(new, _TINY)
-        length = new
-        iters += 1
-        if change < rtol:
-            break
-    return length, iters
+    model = (w, centres, csq, offset, scale, sigma2, const, d, eps, fexp)
+    if pointwise:
+        return _relax_points_into(path, last, *model, scfg, g, pws)
+    return _relax_into(path, last, *model, scfg, rws)
 
 
 @njit(**_JIT)
@@ -400,9 +424,11 @@ def snake(
     fexp,
     pcfg,
     scfg,
+    pointwise=False,
 ):
     """Relaxed snake from a (D,) to b (D,) through T = len(s) points at chord fractions s (T,);
-    scfg = (step_size, cap, rtol, n_iter).
+    scfg = (step_size, cap, rtol, n_iter); ``pointwise`` relaxes with the per-point reference
+    loop (the same result, slower).
 
     Returns:
         path (T, D), length, iterations.
@@ -411,7 +437,9 @@ def snake(
     sws = snake_workspace(s.shape[0], dim, d, centres.shape[1], w.shape[0], anchors.shape[0])
     path = np.empty((s.shape[0], dim))
     model = (w, centres, csq, offset, scale, sigma2, const, d, eps, fexp)
-    length, iters = _snake_into(a, b, s, anchors, anchor_cols, *model, pcfg, scfg, path, sws)
+    length, iters = _snake_into(
+        a, b, s, anchors, anchor_cols, *model, pcfg, scfg, path, sws, pointwise
+    )
     return path, length, iters
 
 
