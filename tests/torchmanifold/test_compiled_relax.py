@@ -66,3 +66,16 @@ def test_batched_relaxation_is_the_per_point_one_bit_for_bit(which, inline_exp, 
             assert np.array_equal(_bits(path), _bits(ref_path))
             relaxed += iters > 1
     assert relaxed >= 2  # the bases of later sweeps (not only the projections') were compared
+
+
+def test_batched_kernels_are_cached_on_disk_and_strict():
+    """The batched kernels, as the per-point ones: machine code cached on disk, no fastmath."""
+    from numba.core.registry import CPUDispatcher
+
+    from torchmanifold.compiled import _relax
+
+    kernels = [f for f in vars(_relax).values() if isinstance(f, CPUDispatcher)]
+    assert len(kernels) >= 5
+    for f in kernels:
+        assert type(f._cache).__name__ != "NullCache", f"{f.__name__} is not cached"
+        assert not f.targetoptions.get("fastmath"), f"{f.__name__} uses fastmath"

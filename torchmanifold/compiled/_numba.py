@@ -18,6 +18,9 @@ The public kernels allocate their scratch arrays once per call and hand them to 
 kernels, which write their results into arrays they are given: a snake evaluates the basis a
 thousand times, and allocating its five small arrays each time cost a sixth of a query. The
 arithmetic, and so every result, is the same either way.
+
+A snake's relaxation sweeps run batched over its interior points (:mod:`._relax`), bit for bit
+the per-point sweep :func:`_relax_points_into`, which stays as the reference.
 """
 
 from __future__ import annotations
