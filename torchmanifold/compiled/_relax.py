@@ -204,7 +204,7 @@ def _polyline_of(first, x, last, m, seg):
 @njit(**_JIT)
 def _relax_into(path, last, w, centres, csq, offset, scale, sigma2, const, d, eps, fexp, scfg, rws):
     """Relax the interior of the snake path (T, D), T >= 3, in place, as the per-point loop of
-    :func:`._numba._snake_into` does, all interior points of a sweep in one batch; last
+    :func:`._numba._relax_points_into` does, all interior points of a sweep in one batch; last
     (T, D, d) holds each interior point's basis at its current (projected) point, for the first
     sweep; scfg = (step_size, cap, rtol, n_iter); rws from :func:`relax_workspace`.
 
