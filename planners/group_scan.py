@@ -58,11 +58,15 @@ def build(nodes, n, perm, starts, gmin, gmax, gcols):
     dim = nodes.shape[1]
     for i in range(n):
         perm[i] = i
-    pts = nodes[:n].copy()  # moved with perm: the splits read it in order
+    pts = np.empty((n, dim))  # moved with perm: the splits read it in order
+    for i in range(n):
+        for j in range(dim):
+            pts[i, j] = nodes[i, j]
     size = 2 * (n // BLOCK) + 64
     stack = np.empty((size, 2), dtype=np.int64)
     box = np.empty((size, 2, dim))  # each range's box: exact at the root, then the cuts'
-    box[0, 0, :], box[0, 1, :] = np.inf, -np.inf
+    for j in range(dim):
+        box[0, 0, j], box[0, 1, j] = np.inf, -np.inf
     for k in range(n):
         for j in range(dim):
             box[0, 0, j], box[0, 1, j] = min(box[0, 0, j], pts[k, j]), max(box[0, 1, j], pts[k, j])
@@ -83,16 +87,14 @@ def build(nodes, n, perm, starts, gmin, gmax, gcols):
         half = ((b - a + 1) // 2 + BLOCK - 1) // BLOCK * BLOCK  # groups stay full
         _select(perm, pts, a, b, a + half, best)
         cut = pts[a + half, best]
-        box[top + 1] = box[top]
+        for j in range(dim):
+            box[top + 1, 0, j], box[top + 1, 1, j] = box[top, 0, j], box[top, 1, j]
         box[top, 0, best] = cut  # the upper half (cut later) lies at or above the cut
         box[top + 1, 1, best] = cut
         stack[top, 0], stack[top, 1] = a + half, b
         stack[top + 1, 0], stack[top + 1, 1] = a, a + half
         top += 2
-    # the groups in position order, each with its box and float32 columns
-    order = np.argsort(starts[:n_groups])
-    s = starts[:n_groups][order].copy()
-    starts[:n_groups] = s
+    # the lower half of every range is cut first, so the groups came in position order
     starts[n_groups] = n
     for g in range(n_groups):
         for j in range(dim):
@@ -138,10 +140,36 @@ def _select(perm, pts, a, b, k, j):
 
 
 @njit(**_JIT)
+def _heapsort(a, m):
+    """Sort a[:m] ascending in place (a plain heapsort: compiles in a fraction of np.sort's
+    time; the candidates are few but may be many)."""
+    for start in range(m // 2 - 1, -1, -1):
+        _sift(a, start, m)
+    for end in range(m - 1, 0, -1):
+        a[0], a[end] = a[end], a[0]
+        _sift(a, 0, end)
+
+
+@njit(**_JIT)
+def _sift(a, i, m):
+    while True:
+        c = 2 * i + 1
+        if c >= m:
+            return
+        if c + 1 < m and a[c + 1] > a[c]:
+            c += 1
+        if a[i] >= a[c]:
+            return
+        a[i], a[c] = a[c], a[i]
+        i = c
+
+
+@njit(**_JIT)
 def _box_distances(q, gmin, gmax, n_groups, w, norm, out):
     """The weighted distance from q (D,) to each group's box (gmin, gmax: (D, G)) into
     out[:n_groups], each summed over the coordinates in order."""
-    out[:n_groups] = 0.0
+    for g in range(n_groups):
+        out[g] = 0.0
     for j in range(q.shape[0]):
         qj, wj = q[j], w[j]
         lo, hi = gmin[j, :n_groups], gmax[j, :n_groups]
@@ -228,7 +256,7 @@ def candidates_grouped(
                     out[m] = perm[a0 + i]
                     m += 1
     if m > 1:  # the plain screen finds its candidates in row order
-        out[:m] = np.sort(out[:m])
+        _heapsort(out, m)
     for k in range(m):
         acc[k] = _row64(nodes, out[k], q, w, norm)
     return _settle64(nodes, q, w, norm, rtol, acc, out, m, diff)
