@@ -11,15 +11,15 @@ group whose box does not lie so far that none of its rows can be a candidate.
 
 Why the answer is the linear screen's, row for row. Let LB be a group's computed box distance
 (a lower bound of every row's exact distance r to within a relative (D + 5) 2**-53, covered by
-the factor ``1 - 1e-12``), and K, E' the float32 screen's bound of :mod:`planners.scan`
-(``|a - r| <= K r + E'`` for a row's screened distance a). Every row of the group has
-``a >= (1 - K) LB (1 - 1e-12) - E' = L``. The screen keeps the rows with ``a <= t`` (norm 1) or
-``a**2 <= t**2 (1 + 1e-12)`` (norm 2), t an increasing function of the least screened value lo;
-a group is skipped where ``L > t (1 + 1e-12)``, so none of its rows is kept and none lies below
-lo (t >= a_lo). lo only falls as groups are screened, so a group skipped once would be skipped
-at the end: the least screened value, the threshold and the rows kept are those of the screen
-of every row. The kept rows are sorted by index and settled
-exactly as :func:`planners.scan.candidates` settles them.
+the factor ``1 - c``, c = max(1e-12, (D + 8) 2**-52)), and K, E' the float32 screen's bound of
+:mod:`planners.scan` (``|a - r| <= K r + E'`` for a row's screened distance a). Every row of the
+group has ``a >= (1 - K) LB (1 - c) - E' = L``. The screen keeps the rows with ``a <= t``
+(norm 1) or ``a**2 <= t**2 (1 + 1e-12)`` (norm 2), t an increasing function of the least
+screened value lo; a group is skipped where ``L > t (1 + 1e-12)``, so none of its rows is kept
+and none lies below lo (t >= a_lo). lo only falls as groups are screened, so a group skipped
+once would be skipped at the end: the least screened value, the threshold and the rows kept
+are those of the screen of every row. The kept rows are sorted by index and settled exactly as
+:func:`planners.scan.candidates` settles them.
 
 Strict IEEE arithmetic (no fastmath), compiled code cached on disk (``cache=True``).
 """
@@ -206,6 +206,7 @@ def candidates_grouped(
     kappa = (dim + 8) * _U32 / (1.0 - (dim + 8) * _U32)
     big_k = (1.0 + kappa) ** 2 - 1.0
     f = (1.0 + rtol) ** 3 * (1.0 + 1e-9)
+    c_lb = max(1e-12, (dim + 8) * 2.0**-52)  # the box distances' rounding, for any D
     lo = np.float32(np.inf)
     n_tail = (n - n_grouped + BLOCK - 1) // BLOCK
     for b in range(n_tail):  # the rows appended since the grouping, as the plain screen
@@ -226,7 +227,7 @@ def candidates_grouped(
         g = first if r < 0 else r
         if r == first:
             continue
-        if (1.0 - big_k) * glb[g] * (1.0 - 1e-12) - e > t_skip:
+        if (1.0 - big_k) * glb[g] * (1.0 - c_lb) - e > t_skip:
             continue  # no row of this group is a candidate, nor will be
         a0 = starts[g]
         _block32(gcols[g], 0, starts[g + 1] - a0, q32, w32, norm, blk)

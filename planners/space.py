@@ -142,8 +142,9 @@ class VectorSpace(Space):
         """The form of :mod:`planners.torch_norm` that computes this space's ``norm=2``
         reduction as torch does (checked against torch here), or NONE (norm 1, or none matched):
         compiled searches then compute the distance of their vertex inline."""
-        if norm == 2:
+        if norm == 2 and type(self).reduce is VectorSpace.reduce:  # an own reduce is called
             self.norm_form = matching_form(len(self.weights))
+        self._own_steer = type(self).steer is not VectorSpace.steer
         self._buf: np.ndarray | None = None  # the buffer whose rows' squared norms are cached
         self._sq = np.empty(256)
         self._n = 0  # rows of _buf whose squared norms are in _sq
@@ -236,6 +237,8 @@ class VectorSpace(Space):
         return self._toward(nodes[near.index], query, dx / near.distance)
 
     def steer_and_check(self, near, nodes, query, dx, land, lower, upper, tiny):
+        if self._own_steer:  # a subclass's steer decides
+            return super().steer_and_check(near, nodes, query, dx, land, lower, upper, tiny)
         # one compiled call: a step within dx lands on the query whether or not land asks it
         return self._steer_and_check(nodes, near.index, query, near.distance, dx, lower, upper,
                                      tiny)  # fmt: skip

@@ -33,3 +33,24 @@ def test_the_pinned_numerics_take_the_inline_norm():
 
 def test_no_form_for_an_empty_dimension():
     assert torch_norm.matching_form(0) == torch_norm.NONE
+
+
+def test_a_space_with_its_own_reduction_or_steer_keeps_it():
+    import numpy as np
+
+    from planners import VectorSpace
+    from planners.space import Nearest
+
+    class Halved(VectorSpace):
+        def reduce(self, diff, out=None):
+            return super().reduce(diff, out=out)
+
+        def steer(self, near, nodes, query, dx):
+            return nodes[near.index] + 0.5 * (query - nodes[near.index])
+
+    space = Halved(np.ones(3), 2)
+    assert space.norm_form == torch_norm.NONE  # its reduce defines the distance
+    nodes, q = np.zeros((1, 3)), np.ones(3)
+    lo, hi = -np.ones(3) * 9, np.ones(3) * 9
+    q_new, _ = space.steer_and_check(Nearest(0, 3**0.5), nodes, q, 0.1, False, lo, hi, 1e-12)
+    assert q_new.tolist() == [0.5, 0.5, 0.5]
