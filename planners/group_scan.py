@@ -14,11 +14,12 @@ Why the answer is the linear screen's, row for row. Let LB be a group's computed
 the factor ``1 - c``, c = max(1e-12, (D + 8) 2**-52)), and K, E' the float32 screen's bound of
 :mod:`planners.scan` (``|a - r| <= K r + E'`` for a row's screened distance a). Every row of the
 group has ``a >= (1 - K) LB (1 - c) - E' = L``. The screen keeps the rows with ``a <= t``
-(norm 1) or ``a**2 <= t**2 (1 + 1e-12)`` (norm 2), t an increasing function of the least
-screened value lo; a group is skipped where ``L > t (1 + 1e-12)``, so none of its rows is kept
-and none lies below lo (t >= a_lo). lo only falls as groups are screened, so a group skipped
-once would be skipped at the end: the least screened value, the threshold and the rows kept
-are those of the screen of every row. The kept rows are sorted by index and settled exactly as
+(norm 1) or ``a**2 <= t**2 (1 + 1e-12)`` (norm 2), t (:func:`planners.scan.threshold`) an
+increasing function of the least screened value lo; a group is skipped where
+``L > t (1 + 1e-12)``, so none of its rows is kept and none lies below lo (t >= a_lo). lo only
+falls as groups are screened, so a group skipped once would be skipped at the end: the least
+screened value, the threshold and the rows kept are those of the screen of every row. The kept
+rows are sorted by index and settled exactly as
 :func:`planners.scan.candidates` settles them.
 
 Strict IEEE arithmetic (no fastmath), compiled code cached on disk (``cache=True``).
@@ -31,10 +32,20 @@ import math
 import numpy as np
 from numba import njit
 
-from .scan import BLOCK, SLACK, _block32, _bound32, _least, _row64, _settle64, candidates, copy_rows
+from .scan import (
+    BLOCK,
+    _block32,
+    _bound32,
+    _least,
+    _row64,
+    _settle64,
+    candidates,
+    copy_rows,
+    relative_bound,
+    threshold,
+)
 from .torch_norm import NONE, norm2
 
-_U32 = 2.0**-24
 _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 
 
@@ -182,13 +193,6 @@ def _box_distances(q, gmin, gmax, n_groups, w, norm, out):
 
 
 @njit(**_JIT)
-def _threshold(lo, e, big_k, f, norm):
-    """t of the module (distance units) for the least screened value lo."""
-    a_lo = np.float64(lo) if norm == 1 else math.sqrt(np.float64(lo))
-    return ((1.0 + big_k) / (1.0 - big_k) * f * (a_lo + e) + e + 4 * SLACK) * (1.0 + 1e-12)
-
-
-@njit(**_JIT)
 def candidates_grouped(
     cols, colmax, n_copied, nodes, q, w, norm, rtol, acc, out, diff, bmin, blk,
     gcols, perm, starts, n_groups, n_grouped, gmin, gmax, glb, gscreen,
@@ -203,9 +207,7 @@ def candidates_grouped(
         return candidates(cols, colmax, n, nodes, q, w, norm, rtol, acc, out, diff, bmin, blk)
     q32, w32 = q.astype(np.float32), w.astype(np.float32)
     dim = len(w)
-    kappa = (dim + 8) * _U32 / (1.0 - (dim + 8) * _U32)
-    big_k = (1.0 + kappa) ** 2 - 1.0
-    f = (1.0 + rtol) ** 3 * (1.0 + 1e-9)
+    big_k = relative_bound(dim)
     c_lb = max(1e-12, (dim + 8) * 2.0**-52)  # the box distances' rounding, for any D
     lo = np.float32(np.inf)
     n_tail = (n - n_grouped + BLOCK - 1) // BLOCK
@@ -222,7 +224,7 @@ def candidates_grouped(
             first = g
     for g in range(n_groups):
         gscreen[g] = np.inf  # not screened
-    t_skip = _threshold(lo, e, big_k, f, norm) * (1.0 + 1e-12) if lo < np.inf else np.inf
+    t_skip = threshold(lo, e, big_k, rtol, norm) * (1.0 + 1e-12) if lo < np.inf else np.inf
     for r in range(-1, n_groups):
         g = first if r < 0 else r
         if r == first:
@@ -234,8 +236,8 @@ def candidates_grouped(
         gscreen[g] = _least(blk)
         if gscreen[g] < lo:
             lo = gscreen[g]
-            t_skip = _threshold(lo, e, big_k, f, norm) * (1.0 + 1e-12)
-    t = _threshold(lo, e, big_k, f, norm)
+            t_skip = threshold(lo, e, big_k, rtol, norm) * (1.0 + 1e-12)
+    t = threshold(lo, e, big_k, rtol, norm)
     thr = t if norm == 1 else t * t * (1.0 + 1e-12)
     m = 0
     for b in range(n_tail):

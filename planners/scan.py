@@ -151,6 +151,22 @@ def _bound32(colmax, q, w, norm):
 
 
 @njit(**_JIT)
+def relative_bound(dim):
+    """K of the module's bound, ``(1 + kappa)**2 - 1`` with ``kappa = gamma_(D+8)``."""
+    kappa = (dim + 8) * _U32 / (1.0 - (dim + 8) * _U32)
+    return (1.0 + kappa) ** 2 - 1.0
+
+
+@njit(**_JIT)
+def threshold(lo, e, big_k, rtol, norm):
+    """T of the module (distance units) for the least float32 screen lo (squares for norm 2),
+    E' = e and K = big_k: every row the float64 screen returns is screened at most T."""
+    f = (1.0 + rtol) ** 3 * (1.0 + 1e-9)
+    a_lo = np.float64(lo) if norm == 1 else math.sqrt(np.float64(lo))
+    return ((1.0 + big_k) / (1.0 - big_k) * f * (a_lo + e) + e + 4 * SLACK) * (1.0 + 1e-12)
+
+
+@njit(**_JIT)
 def _settle64(nodes, q, w, norm, rtol, acc, out, m, diff):
     """The rows of out[:m] (ascending, among them a row of least float64 screen acc[:m]) within
     rtol of the least, into out[:return]; -1 for a NaN or a least distance above HUGE."""
@@ -219,12 +235,7 @@ def candidates(cols, colmax, n_copied, nodes, q, w, norm, rtol, acc, out, diff, 
         bmin[b] = _least(blk)
         if bmin[b] < lo:
             lo = bmin[b]
-    dim = len(w)
-    kappa = (dim + 8) * _U32 / (1.0 - (dim + 8) * _U32)
-    big_k = (1.0 + kappa) ** 2 - 1.0
-    f = (1.0 + rtol) ** 3 * (1.0 + 1e-9)
-    a_lo = np.float64(lo) if norm == 1 else math.sqrt(np.float64(lo))
-    t = ((1.0 + big_k) / (1.0 - big_k) * f * (a_lo + e) + e + 4 * SLACK) * (1.0 + 1e-12)
+    t = threshold(lo, e, relative_bound(len(w)), rtol, norm)
     thr = t if norm == 1 else t * t * (1.0 + 1e-12)
     m = 0
     for b in range(nb):

@@ -24,10 +24,9 @@ import math
 
 import numpy as np
 import torch
-from llvmlite import ir
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
+
+from torchmanifold.compiled._exp import fma
 
 NONE = -1
 """No form matched: call torch."""
@@ -35,19 +34,6 @@ FORMS = ((4, False), (4, True), (8, False), (8, True))
 """Form k: (lanes, fused tail) of the torch kernel it mirrors."""
 
 _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
-
-
-@intrinsic
-def _fma(typingctx, a, b, c):
-    """a * b + c with one rounding (llvm.fma: the CPU's instruction where it has one)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        fnty = ir.FunctionType(ir.DoubleType(), [ir.DoubleType()] * 3)
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.fma.f64")
-        return builder.call(fn, args)
-
-    return sig, codegen
 
 
 @njit(**_JIT)
@@ -67,7 +53,7 @@ def norm2(x, form):
         s = s + acc[k]
     for d in range(full, n):
         v = x[d]
-        s = _fma(v, v, s) if fused else s + v * v
+        s = fma(v, v, s) if fused else s + v * v
     return math.sqrt(s)
 
 

@@ -68,7 +68,7 @@ _TOP_RANGE = 0x408 - 0x3C9  # from 2^-54 up to 512: the main range
 
 
 @intrinsic
-def _fma(typingctx, a, b, c):
+def fma(typingctx, a, b, c):
     """a * b + c with one rounding (llvm.fma: the CPU's instruction where it has one)."""
     sig = types.float64(types.float64, types.float64, types.float64)
 
@@ -120,7 +120,7 @@ def exp_main(x, form):
     without a branch on x, so that a loop of them vectorises; outside the main range the
     result is not exp's."""
     if form == FUSED:
-        kd = _fma(x, _INV_LN2_N, _SHIFT)
+        kd = fma(x, _INV_LN2_N, _SHIFT)
     else:
         kd = x * _INV_LN2_N + _SHIFT
     ki = _bits(kd)
@@ -128,11 +128,11 @@ def exp_main(x, form):
     j = ki & np.uint64((1 << TABLE_BITS) - 1)
     scale = _double(_SBITS[j] + (ki << np.uint64(52 - TABLE_BITS)))  # 2^(k/128), rounded
     if form == FUSED:
-        r = _fma(kd, _NEG_LN2_LO_N, _fma(kd, _NEG_LN2_HI_N, x))  # x - k ln2 / 128
+        r = fma(kd, _NEG_LN2_LO_N, fma(kd, _NEG_LN2_HI_N, x))  # x - k ln2 / 128
         r2 = r * r
-        tmp = _fma(_fma(r, _C3, _C2), r2, _TAILS[j] + r)
-        tmp = _fma(r2 * r2, _fma(r, _C5, _C4), tmp)
-        return _fma(scale, tmp, scale)
+        tmp = fma(fma(r, _C3, _C2), r2, _TAILS[j] + r)
+        tmp = fma(r2 * r2, fma(r, _C5, _C4), tmp)
+        return fma(scale, tmp, scale)
     r = (x + kd * _NEG_LN2_HI_N) + kd * _NEG_LN2_LO_N
     r2 = r * r
     tmp = ((_TAILS[j] + r) + r2 * (_C2 + r * _C3)) + (r2 * r2) * (_C4 + r * _C5)
